@@ -1,0 +1,24 @@
+"""Entry point of the ``afx`` console script."""
+
+from __future__ import annotations
+
+import typer
+
+from afx import run_command
+
+app = typer.Typer(
+    help="Task-oriented mobile manipulation in a headless Drake simulation (Afford-X).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.command("run")(run_command.run)
+
+
+@app.callback()
+def _root() -> None:
+    """Run `afx COMMAND --help` for the options of each command."""
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,1 @@
+"""Perception: Afford-X, the procedural object library, the knowledge base, datasets, mapping."""

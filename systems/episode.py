@@ -1,0 +1,138 @@
+"""One episode: build the station, simulate the scenario's duration, record frames and metrics.
+
+In this release the robot follows the scenario's joint-space motion (or holds its pose);
+the task executor replaces that command source in a later release. The function never
+raises for a failure during simulation: it records it and returns, so the run directory
+keeps what was produced up to that point.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from systems.cameras import CameraFrame
+from systems.layout import Layout, resolve_layout
+from systems.run_directory import RunDirectory
+from systems.scenario import Scenario, dump_scenario
+from systems.station import Station, build_station
+
+ProgressCallback = Callable[[float, float], None]  # (sim time now, sim time total)
+PROGRESS_CHUNK_S = 0.1
+
+
+@dataclass
+class EpisodeResult:
+    """What metrics.json holds; field names are part of the run-directory format."""
+
+    status: str  # "ok" or "failed"
+    sim_time_s: float
+    wall_time_s: float
+    build_time_s: float
+    real_time_factor: float
+    frames: int
+    cameras: dict[str, dict[str, float]] = field(default_factory=dict)
+    saved_frames: list[dict] = field(default_factory=list)
+    objects: int = 0
+    error: str = ""
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+class _FrameSaver:
+    """Decides which frames become files: every n-th, or the first and the last."""
+
+    def __init__(self, run: RunDirectory, stride: int):
+        self._run = run
+        self._stride = stride
+        self.saved: list[dict] = []
+        self._last: dict[str, CameraFrame] = {}
+
+    def __call__(self, frame: CameraFrame) -> None:
+        keep = frame.index == 0 or (self._stride > 0 and frame.index % self._stride == 0)
+        if keep:
+            self._save(frame)
+        else:
+            self._last[frame.camera] = frame
+        if keep:
+            self._last.pop(frame.camera, None)
+
+    def _save(self, frame: CameraFrame) -> None:
+        paths = self._run.save_frame(frame)
+        record = {"camera": frame.camera, "index": frame.index, "time": frame.time, **paths}
+        self.saved.append(record)
+        self._run.event("frame", **record)
+
+    def flush(self) -> None:
+        for frame in self._last.values():
+            self._save(frame)
+        self._last.clear()
+
+
+def write_labels(run: RunDirectory, station: Station) -> None:
+    run.write_json("labels.json", {str(k): asdict(v) for k, v in sorted(station.labels.items())})
+
+
+def run_episode(
+    scenario: Scenario,
+    out_dir: Path,
+    *,
+    source: str = "<scenario>",
+    layout: Layout | None = None,
+    progress: ProgressCallback | None = None,
+    cache_dir: Path | None = None,
+) -> EpisodeResult:
+    """Simulate one episode into ``out_dir``; ScenarioError propagates, sim failures don't."""
+    layout = layout if layout is not None else resolve_layout(scenario, source)
+    run = RunDirectory(out_dir)
+    run.write_text("scenario.yaml", dump_scenario(scenario))
+    run.event("episode_start", source=source, duration=scenario.simulation_duration)
+    saver = _FrameSaver(run, scenario.output.frame_stride)
+    started = time.perf_counter()
+    result = EpisodeResult("failed", 0.0, 0.0, 0.0, 0.0, 0, objects=len(layout.objects))
+    station: Station | None = None
+    try:
+        station = build_station(scenario, layout, frame_sink=saver, cache_dir=cache_dir,
+                                source=source)
+        write_labels(run, station)
+        simulator = Simulator(station.diagram)
+        ApplySimulatorConfig(scenario.simulator_config, simulator)
+        simulator.Initialize()
+        result.build_time_s = time.perf_counter() - started
+        run.event("station_built", build_time_s=result.build_time_s, objects=len(layout.objects))
+        wall_start = time.perf_counter()
+        end = scenario.simulation_duration
+        try:
+            t = simulator.get_context().get_time()
+            while t < end - 1e-9:
+                t = min(end, t + PROGRESS_CHUNK_S)
+                simulator.AdvanceTo(t)
+                if progress is not None:
+                    progress(t, end)
+            result.status = "ok"
+        finally:
+            result.wall_time_s = time.perf_counter() - wall_start
+            result.sim_time_s = simulator.get_context().get_time()
+    except Exception as error:  # recorded, never lost: the run keeps what it produced
+        result.error = f"{type(error).__name__}: {error}"
+        run.event("error", error=result.error, traceback=traceback.format_exc(limit=8))
+    finally:
+        saver.flush()
+        if result.wall_time_s > 0:
+            result.real_time_factor = result.sim_time_s / result.wall_time_s
+        if station is not None:
+            for name, recorder in station.recorders.items():
+                result.cameras[name] = {"frames": recorder.frames, **recorder.times.summary()}
+                result.frames += recorder.frames
+        result.saved_frames = saver.saved
+        run.write_json("metrics.json", result.to_json())
+        run.event("episode_end", status=result.status, sim_time_s=result.sim_time_s,
+                  wall_time_s=result.wall_time_s)
+        run.close()
+    return result

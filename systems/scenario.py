@@ -1,0 +1,381 @@
+"""The typed scenario schema and its loader.
+
+A scenario is one YAML file, read the way Drake's ``examples/hardware_sim`` reads its own:
+dataclasses loaded by ``pydrake.common.yaml.yaml_load_typed``, Drake's own config structs
+(``MultibodyPlantConfig``, ``SimulatorConfig``, ``CameraConfig``, ``ModelDirective``) where
+Drake has them, ``!Tag`` to choose a backend, and ``--scenario-text`` to override fields from
+the command line. Loading checks everything a user can get wrong and raises
+:class:`~systems.errors.ScenarioError` naming the file and the field path.
+"""
+
+# No `from __future__ import annotations`: Drake reads dataclass field types at run time.
+
+import dataclasses as dc
+import math
+import typing
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.multibody.parsing import ModelDirective
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.systems.sensors import CameraConfig
+
+from systems.errors import ScenarioError
+from systems.schema_check import SchemaMismatch, check, load_raw
+
+
+# --------------------------------------------------------------------------- world
+@dc.dataclass
+class FurnitureConfig:
+    """A piece of furniture standing on the floor; its top (and shelf boards) are surfaces."""
+
+    name: str = ""
+    # One of systems.furniture.FURNITURE_KINDS: table, desk, side_table, coffee_table,
+    # counter, shelf.
+    kind: str = "table"
+    # Centre of the footprint on the floor [x, y] in metres, and heading in degrees.
+    xy: list[float] = dc.field(default_factory=lambda: [0.0, 0.0])
+    yaw_deg: float = 0.0
+    # [length, depth, height] in metres; empty means the kind's default size.
+    size: list[float] = dc.field(default_factory=list)
+    # RGBA in [0, 1]; empty means the kind's default colour.
+    color: list[float] = dc.field(default_factory=list)
+
+
+@dc.dataclass
+class RoomConfig:
+    """A rectangular room centred on the world origin, with walls and furniture."""
+
+    # Inside floor size [x, y] in metres.
+    size: list[float] = dc.field(default_factory=lambda: [6.0, 5.0])
+    wall_height: float = 2.4
+    wall_thickness: float = 0.1
+    furniture: list[FurnitureConfig] = dc.field(default_factory=list)
+
+
+@dc.dataclass
+class ObjectPlacement:
+    """One object of the library placed by hand on a surface (or the floor)."""
+
+    category: str = ""
+    variant: int = 0
+    # Appearance seed (colour, small size jitter); None derives one from random_seed.
+    seed: typing.Optional[int] = None
+    # Instance name; empty means "<category>_<n>".
+    name: str = ""
+    # Furniture name whose surface carries the object, or "floor". (Not "on": YAML 1.1
+    # reads a bare `on` key as the boolean true.)
+    surface: str = "floor"
+    # Shelf board index for shelves (0 = lowest board); -1 means the top.
+    level: int = -1
+    # Position on the surface in the furniture's frame (world frame for the floor), metres.
+    xy: list[float] = dc.field(default_factory=lambda: [0.0, 0.0])
+    yaw_deg: float = 0.0
+
+
+@dc.dataclass
+class ObjectSample:
+    """Objects drawn at random (category, variant, pose) onto some surfaces, without overlaps."""
+
+    count: int = 1
+    # Categories to draw from; empty means the whole library.
+    categories: list[str] = dc.field(default_factory=list)
+    # Furniture names whose surfaces may carry them.
+    surfaces: list[str] = dc.field(default_factory=list)
+    # Whether held-out (test-only) variants may be drawn.
+    include_held_out: bool = False
+
+
+# --------------------------------------------------------------------------- robot
+@dc.dataclass
+class JointKnot:
+    """One knot of a joint-space motion; missing entries keep the previous knot's value."""
+
+    time: float = 0.0
+    # [x, y, yaw_deg] of the mobile base (ignored by the fixed-base arm).
+    base: list[float] = dc.field(default_factory=list)
+    # Seven arm joint angles in radians.
+    arm: list[float] = dc.field(default_factory=list)
+    head_tilt_deg: typing.Optional[float] = None
+    # Distance between the finger pads in metres (0 .. 0.11).
+    gripper_width: typing.Optional[float] = None
+
+
+# Arm folded over the right side of the base: clear of the head camera's view, the base
+# and the mast, so the robot can drive and perceive with it.
+STOW_ARM_POSTURE = [-1.57, 0.6, 0.0, -2.0, 0.0, -1.0, 0.0]
+
+
+@dc.dataclass
+class RobotConfig:
+    """The mobile manipulator (or its fixed-base arm variant) and its initial state."""
+
+    # "mobile": holonomic base + mast + head camera + arm; "fixed": the arm alone, welded.
+    model: str = "mobile"
+    # Mobile: initial base pose. Fixed: where the arm's base is welded.
+    base_xy: list[float] = dc.field(default_factory=lambda: [0.0, 0.0])
+    base_yaw_deg: float = 0.0
+    # Fixed model only: furniture whose top carries the arm ("" = the floor).
+    mount_on: str = ""
+    arm: list[float] = dc.field(default_factory=lambda: list(STOW_ARM_POSTURE))
+    head_tilt_deg: float = 30.0
+    gripper_width: float = 0.1
+    # A joint-space motion to follow; empty means hold the initial pose.
+    motion: list[JointKnot] = dc.field(default_factory=list)
+
+
+# --------------------------------------------------------------------------- backends
+@dc.dataclass
+class OraclePerception:
+    """Ground-truth affordances from renderer labels and the knowledge base (upper bound)."""
+
+    score_threshold: float = 0.7
+
+
+@dc.dataclass
+class AffordXPerception:
+    """The learned Afford-X model; ``checkpoint`` empty means the shipped one."""
+
+    checkpoint: str = ""
+    score_threshold: float = 0.7
+
+
+@dc.dataclass
+class ScriptedDecomposer:
+    """Goals decomposed from the goal library shipped in assets/."""
+
+    min_similarity: float = 0.6
+
+
+@dc.dataclass
+class LlmDecomposer:
+    """An OpenAI-compatible chat endpoint; the key is read from ``api_key_env`` only."""
+
+    base_url: str = "http://127.0.0.1:8080/v1"
+    model: str = ""
+    api_key_env: str = "AFX_LLM_API_KEY"
+    timeout_s: float = 20.0
+    max_retries: int = 2
+
+
+@dc.dataclass
+class GroundTruthMapping:
+    """Collision geometry taken from the simulator's own scene (no SLAM)."""
+
+
+@dc.dataclass
+class SlamMapping:
+    """KISS-ICP odometry fused with wheel odometry in a GTSAM pose graph."""
+
+    voxel_size: float = 0.05
+    max_range: float = 5.0
+
+
+@dc.dataclass
+class PlanningConfig:
+    """Limits shared by the grasp, arm and base planners."""
+
+    standoff_distance: float = 0.9
+    velocity_scale: float = 0.5
+
+
+# --------------------------------------------------------------------------- task, output
+@dc.dataclass
+class TaskConfig:
+    """The composite goal in words and the furniture where served objects go."""
+
+    goal: str = ""
+    goal_place: str = ""
+
+
+@dc.dataclass
+class OutputConfig:
+    """What a run writes besides metrics: camera frames as PNG."""
+
+    # Save every n-th captured frame; 0 saves only the first and the last.
+    frame_stride: int = 0
+
+
+def _default_plant_config() -> MultibodyPlantConfig:
+    # Point contact with SAP: implicit PD actuators and real time at a 10 ms step. SAP's
+    # near-rigid regularisation lets a squeezed object creep out of the fingers at this
+    # step (the lift test drops the box), so it is off.
+    return MultibodyPlantConfig(
+        time_step=0.01, contact_model="point", discrete_contact_approximation="sap",
+        sap_near_rigid_threshold=0.0,
+    )
+
+
+def _default_simulator_config() -> SimulatorConfig:
+    return SimulatorConfig(target_realtime_rate=0.0, publish_every_time_step=False)
+
+
+@dc.dataclass
+class Scenario:
+    """Everything one episode needs; see scenarios/*.yaml for annotated examples."""
+
+    random_seed: int = 0
+    simulation_duration: float = 2.0
+    simulator_config: SimulatorConfig = dc.field(default_factory=_default_simulator_config)
+    plant_config: MultibodyPlantConfig = dc.field(default_factory=_default_plant_config)
+    # Extra static world in Drake's model-directive form (package://drake/... works offline).
+    directives: list[ModelDirective] = dc.field(default_factory=list)
+    room: RoomConfig = dc.field(default_factory=RoomConfig)
+    objects: list[ObjectPlacement] = dc.field(default_factory=list)
+    sample_objects: list[ObjectSample] = dc.field(default_factory=list)
+    robot: RobotConfig = dc.field(default_factory=RobotConfig)
+    # Cameras by name; a camera's X_PB.base_frame names the plant frame it is mounted on,
+    # e.g. "afx_base::head_camera_link" for the head camera.
+    cameras: dict[str, CameraConfig] = dc.field(default_factory=dict)
+    task: TaskConfig = dc.field(default_factory=TaskConfig)
+    perception: typing.Union[OraclePerception, AffordXPerception] = dc.field(
+        default_factory=OraclePerception
+    )
+    decomposer: typing.Union[ScriptedDecomposer, LlmDecomposer] = dc.field(
+        default_factory=ScriptedDecomposer
+    )
+    mapping: typing.Union[GroundTruthMapping, SlamMapping] = dc.field(
+        default_factory=GroundTruthMapping
+    )
+    planning: PlanningConfig = dc.field(default_factory=PlanningConfig)
+    output: OutputConfig = dc.field(default_factory=OutputConfig)
+
+
+# --------------------------------------------------------------------------- loading
+def _parse_checked(text: str, source: str, scenario_name: str | None) -> None:
+    """Check raw YAML text against the schema, raising ScenarioError with the field path."""
+    try:
+        raw = load_raw(text)
+    except Exception as error:  # yaml.YAMLError and friends
+        mark = getattr(error, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(error, "problem", None) or str(error)
+        raise ScenarioError(source, where, f"not valid YAML: {problem}") from None
+    if raw is None:
+        return
+    if scenario_name is not None:
+        if not isinstance(raw, dict) or scenario_name not in raw:
+            raise ScenarioError(source, scenario_name, "no scenario of this name in the file")
+        raw = raw[scenario_name]
+    try:
+        check(Scenario, raw)
+    except SchemaMismatch as mismatch:
+        path = f"{scenario_name}.{mismatch.path}" if scenario_name else mismatch.path
+        raise ScenarioError(source, path, mismatch.reason) from None
+
+
+def _drake_load(source: str, **kwargs) -> Scenario:
+    try:
+        return yaml_load_typed(schema=Scenario, **kwargs)
+    except (RuntimeError, ValueError, TypeError) as error:
+        raise ScenarioError(source, "", f"cannot load: {error}") from None
+
+
+def load_scenario(
+    filename: str | Path | None = None,
+    *,
+    scenario_text: str = "{}",
+    scenario_name: str | None = None,
+) -> Scenario:
+    """Load, check and validate a scenario file, then apply ``scenario_text`` overrides.
+
+    Semantic checks that need the object library and furniture (categories, surfaces,
+    placements) run in :func:`systems.layout.resolve_layout`, which the station calls; the
+    CLI calls both before building anything so that bad input fails in milliseconds.
+    """
+    result = Scenario()
+    if filename is not None:
+        path = Path(filename)
+        source = str(filename)
+        if not path.is_file():
+            raise ScenarioError(source, "", "no such scenario file")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as error:
+            raise ScenarioError(source, "", f"cannot read: {error}") from None
+        _parse_checked(text, source, scenario_name)
+        if text.strip():
+            result = _drake_load(
+                source, data=text, child_name=scenario_name, defaults=result
+            )
+    if scenario_text.strip() not in ("", "{}"):
+        _parse_checked(scenario_text, "--scenario-text", None)
+        result = _drake_load("--scenario-text", data=scenario_text, defaults=result)
+    source = str(filename) if filename is not None else "--scenario-text"
+    if filename is not None and scenario_text.strip() not in ("", "{}"):
+        source += " (with --scenario-text)"
+    validate_scenario(result, source)
+    return result
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The resolved scenario as YAML text that :func:`load_scenario` reads back."""
+    return yaml_dump_typed(scenario)
+
+
+def _require(condition: bool, source: str, path: str, reason: str) -> None:
+    if not condition:
+        raise ScenarioError(source, path, reason)
+
+
+def validate_scenario(scenario: Scenario, source: str) -> None:
+    """Checks that need no library or geometry: shapes of lists, ranges, names."""
+    _require(
+        math.isfinite(scenario.simulation_duration) and scenario.simulation_duration > 0,
+        source, "simulation_duration", "must be a positive, finite number of seconds",
+    )
+    _require(scenario.plant_config.time_step > 0, source, "plant_config.time_step",
+             "must be > 0 (the station uses a discrete plant)")
+    room = scenario.room
+    _require(len(room.size) == 2 and min(room.size) >= 1.0, source, "room.size",
+             "must be [x, y] with both sides at least 1 m")
+    _require(room.wall_height > 0 and room.wall_thickness > 0, source, "room",
+             "wall_height and wall_thickness must be > 0")
+    names: set[str] = set()
+    for i, furniture in enumerate(room.furniture):
+        path = f"room.furniture[{i}]"
+        _require(bool(furniture.name), source, f"{path}.name", "every piece needs a name")
+        _require(furniture.name not in names and furniture.name != "floor", source,
+                 f"{path}.name", f"duplicate or reserved name {furniture.name!r}")
+        names.add(furniture.name)
+        _require(len(furniture.xy) == 2, source, f"{path}.xy", "must be [x, y]")
+        _require(len(furniture.size) in (0, 3) and all(s > 0 for s in furniture.size),
+                 source, f"{path}.size", "must be empty or [length, depth, height] > 0")
+        _require(len(furniture.color) in (0, 4), source, f"{path}.color", "must be RGBA")
+
+    robot = scenario.robot
+    _require(robot.model in ("mobile", "fixed"), source, "robot.model",
+             f"unknown robot model {robot.model!r} (expected mobile or fixed)")
+    _require(len(robot.base_xy) == 2, source, "robot.base_xy", "must be [x, y]")
+    _require(len(robot.arm) == 7, source, "robot.arm", "must list 7 joint angles (radians)")
+    _require(0.0 <= robot.gripper_width <= 0.11, source, "robot.gripper_width",
+             "must be within 0 .. 0.11 m")
+    _require(robot.mount_on == "" or robot.mount_on in names, source, "robot.mount_on",
+             f"no furniture named {robot.mount_on!r}")
+    last_time = 0.0
+    for i, knot in enumerate(robot.motion):
+        path = f"robot.motion[{i}]"
+        _require(knot.time > last_time, source, f"{path}.time",
+                 "knot times must increase and be > 0")
+        last_time = knot.time
+        _require(len(knot.base) in (0, 3), source, f"{path}.base", "must be [x, y, yaw_deg]")
+        _require(len(knot.arm) in (0, 7), source, f"{path}.arm", "must list 7 joint angles")
+        _require(knot.gripper_width is None or 0.0 <= knot.gripper_width <= 0.11, source,
+                 f"{path}.gripper_width", "must be within 0 .. 0.11 m")
+
+    for name, camera in scenario.cameras.items():
+        _require(camera.width > 0 and camera.height > 0 and camera.fps > 0, source,
+                 f"cameras.{name}", "width, height and fps must be > 0")
+        frame = camera.X_PB.base_frame or ""
+        _require(not (frame.startswith("afx_base::") and robot.model == "fixed"), source,
+                 f"cameras.{name}.X_PB.base_frame",
+                 f"{frame!r} is on the mobile base, but robot.model is fixed")
+    _require(scenario.task.goal_place == "" or scenario.task.goal_place in names, source,
+             "task.goal_place", f"no furniture named {scenario.task.goal_place!r}")
+    _require(scenario.output.frame_stride >= 0, source, "output.frame_stride", "must be >= 0")
+    for i, directive in enumerate(scenario.directives):
+        add = directive.add_model
+        if add is not None and "://" not in add.file:
+            _require(Path(add.file).is_file(), source, f"directives[{i}].add_model.file",
+                     f"no such model file {add.file!r}")

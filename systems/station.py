@@ -1,0 +1,222 @@
+"""The station: plant + scene graph with room, furniture, robot, objects and cameras.
+
+``build_station`` turns a validated scenario and its resolved layout into a Drake diagram.
+Every rendered body carries a render label (Drake's default: the body index), and
+``Station.labels`` maps each label back to what it is, so label images are ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Box, SceneGraph
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex, SpatialInertia
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from systems.cameras import FrameRecorder, FrameSink, add_camera, add_renderers, connect_recorder
+from systems.errors import ScenarioError
+from systems.furniture import FurniturePiece
+from systems.layout import Layout, object_spec
+from systems.object_assets import object_sdf_path
+from systems.robot import GravityCompensation, RobotHandles, add_robot, command_vector
+from systems.robot import mount_transform, set_default_positions
+from systems.scenario import JointKnot, Scenario
+
+ROOM_LABEL_KIND = "room"
+FLOOR_COLOR = (0.55, 0.55, 0.52, 1.0)
+WALL_COLOR = (0.86, 0.85, 0.80, 1.0)
+FURNITURE_FRICTION = CoulombFriction(0.6, 0.5)
+
+
+@dataclass(frozen=True)
+class LabelInfo:
+    """What a render label stands for: an object, a furniture piece, the robot or the room."""
+
+    kind: str  # "object", "furniture", "robot" or "room"
+    name: str
+    category: str = ""
+    variant: int = -1
+
+
+@dataclass
+class Station:
+    """A built diagram and the handles later systems need."""
+
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    robot: RobotHandles
+    layout: Layout
+    labels: dict[int, LabelInfo]
+    object_instances: dict[str, ModelInstanceIndex]
+    recorders: dict[str, FrameRecorder] = field(default_factory=dict)
+
+    def object_body(self, name: str):
+        return self.plant.GetBodyByName("body", self.object_instances[name])
+
+
+def _add_room(plant: MultibodyPlant, scenario: Scenario) -> None:
+    room = scenario.room
+    world = plant.world_body()
+    sx, sy = room.size
+    t, h = room.wall_thickness, room.wall_height
+    boxes = [
+        ("floor", (0.0, 0.0, -0.05), (sx + 2 * t, sy + 2 * t, 0.1), FLOOR_COLOR),
+        ("wall_east", ((sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), WALL_COLOR),
+        ("wall_west", (-(sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), WALL_COLOR),
+        ("wall_north", (0.0, (sy + t) / 2, h / 2), (sx, t, h), WALL_COLOR),
+        ("wall_south", (0.0, -(sy + t) / 2, h / 2), (sx, t, h), WALL_COLOR),
+    ]
+    for name, center, size, color in boxes:
+        X = RigidTransform(list(center))
+        plant.RegisterVisualGeometry(world, X, Box(*size), f"room_{name}", np.array(color))
+        plant.RegisterCollisionGeometry(world, X, Box(*size), f"room_{name}",
+                                        FURNITURE_FRICTION)
+
+
+def _add_furniture(plant: MultibodyPlant, piece: FurniturePiece) -> int:
+    """A welded body per piece so that each piece has its own render label."""
+    instance = plant.AddModelInstance(f"furniture_{piece.name}")
+    body = plant.AddRigidBody(piece.name, instance,
+                              SpatialInertia.SolidBoxWithMass(10.0, *piece.size))
+    X_WF = RigidTransform(RollPitchYaw(0.0, 0.0, piece.yaw), [piece.xy[0], piece.xy[1], 0.0])
+    plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WF)
+    for box in piece.boxes:
+        X = RigidTransform(list(box.center))
+        plant.RegisterVisualGeometry(body, X, Box(*box.size), box.name, np.array(piece.color))
+        plant.RegisterCollisionGeometry(body, X, Box(*box.size), box.name, FURNITURE_FRICTION)
+    return int(body.index())
+
+
+def _robot_mount(scenario: Scenario, layout: Layout) -> RigidTransform:
+    robot = scenario.robot
+    height = layout.piece(robot.mount_on).size[2] if robot.mount_on else 0.0
+    return mount_transform(robot.base_xy, robot.base_yaw_deg, height)
+
+
+def _knot_rows(scenario: Scenario) -> tuple[list[float], list[dict]]:
+    """Times and full joint targets of the commanded motion, t = 0 first."""
+    robot = scenario.robot
+    state = {
+        "base": (robot.base_xy[0], robot.base_xy[1], math.radians(robot.base_yaw_deg)),
+        "head": math.radians(robot.head_tilt_deg),
+        "arm": list(robot.arm),
+        "gripper": robot.gripper_width,
+    }
+    times, rows = [0.0], [dict(state)]
+    for knot in robot.motion:
+        state = dict(state)
+        _apply_knot(state, knot)
+        times.append(knot.time)
+        rows.append(state)
+    return times, rows
+
+
+def _apply_knot(state: dict, knot: JointKnot) -> None:
+    if knot.base:
+        state["base"] = (knot.base[0], knot.base[1], math.radians(knot.base[2]))
+    if knot.arm:
+        state["arm"] = list(knot.arm)
+    if knot.head_tilt_deg is not None:
+        state["head"] = math.radians(knot.head_tilt_deg)
+    if knot.gripper_width is not None:
+        state["gripper"] = knot.gripper_width
+
+
+def commanded_trajectories(scenario: Scenario, handles: RobotHandles) -> dict[
+    ModelInstanceIndex, PiecewisePolynomial
+]:
+    """Joint-position trajectories per robot instance from the scenario's motion knots."""
+    times, rows = _knot_rows(scenario)
+    result = {}
+    for instance in handles.instances:
+        samples = np.column_stack([
+            command_vector(handles, instance, row["base"], row["head"], row["arm"],
+                           row["gripper"])
+            for row in rows
+        ])
+        if len(times) == 1:
+            result[instance] = PiecewisePolynomial(samples[:, 0])
+        elif len(times) == 2:
+            result[instance] = PiecewisePolynomial.FirstOrderHold(times, samples)
+        else:
+            result[instance] = PiecewisePolynomial.CubicShapePreserving(
+                times, samples, zero_end_point_derivatives=True
+            )
+    return result
+
+
+def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink | None = None,
+                  cache_dir: Path | None = None, source: str = "<scenario>") -> Station:
+    """Assemble the diagram; ``frame_sink`` receives captured camera frames when given.
+
+    Raises ScenarioError (naming ``source``) for references only the plant can check,
+    such as a camera mounted on a frame that does not exist.
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    parser = Parser(plant)
+    parser.SetAutoRenaming(True)
+    labels: dict[int, LabelInfo] = {0: LabelInfo(ROOM_LABEL_KIND, "room")}
+
+    _add_room(plant, scenario)
+    if scenario.directives:
+        ProcessModelDirectives(ModelDirectives(directives=scenario.directives), plant, parser)
+    for piece in layout.furniture:
+        labels[_add_furniture(plant, piece)] = LabelInfo("furniture", piece.name, piece.kind)
+
+    handles = add_robot(plant, scenario.robot.model, _robot_mount(scenario, layout))
+    for instance in handles.instances:
+        for body_index in plant.GetBodyIndices(instance):
+            labels[int(body_index)] = LabelInfo("robot", plant.get_body(body_index).name())
+
+    object_instances: dict[str, ModelInstanceIndex] = {}
+    for placed in layout.objects:
+        spec = object_spec(placed.category, placed.variant, placed.seed)
+        (instance,) = parser.AddModels(str(object_sdf_path(spec, cache_dir)))
+        plant.RenameModelInstance(instance, placed.name)
+        body = plant.GetBodyByName("body", instance)
+        X_WO = RigidTransform(RollPitchYaw(0.0, 0.0, placed.yaw),
+                              [placed.xyz[0], placed.xyz[1], placed.xyz[2] + 1e-3])
+        plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
+        object_instances[placed.name] = instance
+        labels[int(body.index())] = LabelInfo("object", placed.name, placed.category,
+                                              placed.variant)
+    plant.Finalize()
+
+    trajectories = commanded_trajectories(scenario, handles)
+    set_default_positions(plant, handles, {i: t.value(0.0).ravel() for i, t in trajectories.items()})
+    gravity = builder.AddNamedSystem("gravity_compensation", GravityCompensation(plant, handles))
+    builder.Connect(plant.get_state_output_port(), gravity.get_input_port())
+    for k, instance in enumerate(handles.instances):
+        name = plant.GetModelInstanceName(instance)
+        source = builder.AddNamedSystem(
+            f"{name}_command", TrajectorySource(trajectories[instance], output_derivative_order=1)
+        )
+        builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(instance))
+        builder.Connect(gravity.get_output_port(k), plant.get_actuation_input_port(instance))
+
+    recorders: dict[str, FrameRecorder] = {}
+    add_renderers(scene_graph, scenario.cameras)
+    for name, config in scenario.cameras.items():
+        try:
+            sensor = add_camera(builder, plant, scene_graph, name, config)
+        except RuntimeError as error:
+            raise ScenarioError(source, f"cameras.{name}.X_PB.base_frame", str(error)) from None
+        if frame_sink is not None:
+            recorder = builder.AddNamedSystem(f"recorder_{name}",
+                                              FrameRecorder(name, config, frame_sink))
+            connect_recorder(builder, sensor, recorder)
+            recorders[name] = recorder
+    diagram = builder.Build()
+    return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, robot=handles,
+                   layout=layout, labels=labels, object_instances=object_instances,
+                   recorders=recorders)
