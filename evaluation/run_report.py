@@ -94,7 +94,7 @@ def write_run_report(run_dir: Path) -> Path:
         for name, c in metrics.get("cameras", {}).items()
     )
     figures = []
-    for frame in frames:
+    for frame in sorted(frames, key=lambda f: (f["camera"] != "head", f["camera"], f["index"])):
         caption = f"{frame['camera']} frame {frame['index']} at t = {frame['time']:.2f} s"
         for kind in ("color", "depth", "label"):
             path = run_dir / frame[kind]

@@ -112,8 +112,9 @@ def test_gripper_closes_on_a_box_and_holds_it_while_lifting() -> None:
     scenario, station = _build(None, base)
     box = next(o for o in station.layout.objects if o.name == "target")
     # Variant 3 is a tall, narrow box (0.19 x 0.07 x 0.27 m). Gripper pointing down (tcp
-    # z = -world z), closing along world y, the box's short side, 3 cm below its top.
-    R_WG = RotationMatrix.MakeXRotation(math.pi)
+    # z = -world z), closing along world y, the box's short side, 3 cm below its top; the
+    # extra half turn keeps joint 7 near zero instead of at its limit.
+    R_WG = RotationMatrix.MakeXRotation(math.pi) @ RotationMatrix.MakeZRotation(math.pi)
     center = np.array([box.xyz[0], box.xyz[1], box.xyz[2] + box.height - 0.03])
     seed = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.2, 0.0])  # arm reaching forward
     q_pre = _grasp_configuration(station, RigidTransform(R_WG, center + [0, 0, 0.10]), seed)
@@ -137,3 +138,16 @@ def test_gripper_closes_on_a_box_and_holds_it_while_lifting() -> None:
     assert z_after - z_before > 0.09, f"box rose {z_after - z_before:.3f} m only"
     # Held, not crushed: the fingers stop at the box's width, not at zero.
     assert fingers.sum() > 0.01
+
+
+def test_tabletop_grasp_scenario_lifts_its_box() -> None:
+    """The shipped fixed-arm demo still grasps: its stored joint knots match the robot."""
+    path = REPO / "scenarios" / "tabletop_grasp.yaml"
+    scenario, station = _build(path, "{cameras: {side: {fps: 0.5}}}")
+    simulator = Simulator(station.diagram)
+    context = station.plant.GetMyContextFromRoot(simulator.get_context())
+    body = station.object_body("target")
+    z_start = station.plant.EvalBodyPoseInWorld(context, body).translation()[2]
+    simulator.AdvanceTo(scenario.simulation_duration)
+    z_end = station.plant.EvalBodyPoseInWorld(context, body).translation()[2]
+    assert z_end - z_start > 0.08
