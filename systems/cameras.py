@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+from perception.pointcloud import CameraIntrinsics
 from pydrake.common.schema import Transform
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
@@ -183,3 +184,11 @@ def connect_recorder(builder: DiagramBuilder, sensor: RgbdSensor | RgbdSensorAsy
     builder.Connect(sensor.color_image_output_port(), recorder.get_input_port(0))
     builder.Connect(sensor.depth_image_32F_output_port(), recorder.get_input_port(1))
     builder.Connect(sensor.label_image_output_port(), recorder.get_input_port(2))
+
+
+def camera_intrinsics(config: CameraConfig) -> CameraIntrinsics:
+    """The depth camera's intrinsics as plain numbers for perception code."""
+    _, depth_camera = config.MakeCameras()
+    info = depth_camera.core().intrinsics()
+    return CameraIntrinsics(info.width(), info.height(), info.focal_x(), info.focal_y(),
+                            info.center_x(), info.center_y())

@@ -17,11 +17,19 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, SpatialInertia
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.sensors import CameraConfig
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from systems.cameras import FrameRecorder, FrameSink, add_camera, add_renderers, connect_recorder
+from systems.cameras import (
+    FrameRecorder,
+    FrameSink,
+    add_camera,
+    add_renderers,
+    connect_recorder,
+    resolve_frame,
+)
 from systems.errors import ScenarioError
 from systems.furniture import FurniturePiece
 from systems.layout import Layout, object_spec
@@ -59,8 +67,16 @@ class Station:
     object_instances: dict[str, ModelInstanceIndex]
     recorders: dict[str, FrameRecorder] = field(default_factory=dict)
 
+    camera_configs: dict[str, CameraConfig] = field(default_factory=dict)
+
     def object_body(self, name: str):
         return self.plant.GetBodyByName("body", self.object_instances[name])
+
+    def camera_pose(self, name: str, plant_context: Context) -> RigidTransform:
+        """World pose of a camera's optical frame (x right, y down, z forward) now."""
+        config = self.camera_configs[name]
+        frame = resolve_frame(self.plant, config.X_PB.base_frame)
+        return frame.CalcPoseInWorld(plant_context) @ config.X_PB.GetDeterministicValue()
 
 
 def _add_room(plant: MultibodyPlant, scenario: Scenario) -> None:
@@ -219,4 +235,4 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
     diagram = builder.Build()
     return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, robot=handles,
                    layout=layout, labels=labels, object_instances=object_instances,
-                   recorders=recorders)
+                   recorders=recorders, camera_configs=dict(scenario.cameras))
