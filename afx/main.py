@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from afx import run_command
+from afx import dataset_command, kb_command, run_command
 
 app = typer.Typer(
     help="Task-oriented mobile manipulation in a headless Drake simulation (Afford-X).",
@@ -13,6 +13,8 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 app.command("run")(run_command.run)
+app.add_typer(dataset_command.app, name="dataset")
+app.add_typer(kb_command.app, name="kb")
 
 
 @app.callback()

@@ -160,15 +160,30 @@ def _f(x: float) -> str:
     return "0" if abs(x) < 1e-12 else f"{x:.9g}"
 
 
-def _write_model(spec: ObjectSpec, model_name: str, folder: Path) -> None:
-    visuals, collisions = [], []
-    used: set[str] = set()
-    mu = _f(spec.friction)
+def _part_file_stems(spec: ObjectSpec) -> list[str]:
+    """Unique, safe file stems of the parts' visual meshes, in part order."""
+    stems: list[str] = []
     for i, part in enumerate(spec.parts):
         name = safe_identifier(part.name)
-        if name in used:
-            name = f"{name}_{i}"
-        used.add(name)
+        stems.append(f"{name}_{i}" if name in stems else name)
+    return stems
+
+
+def visual_part_files(spec: ObjectSpec, cache_dir: Path | None = None) -> list[tuple[Path, tuple]]:
+    """(OBJ path, RGBA) of every part, from the same cache the SDF models use.
+
+    For rendering-only uses (the dataset renderer) that need the run's exact visuals
+    without the cost of parsing collision geometry.
+    """
+    folder = object_sdf_path(spec, cache_dir).parent
+    return [(folder / f"{stem}.obj", tuple(part.rgba))
+            for stem, part in zip(_part_file_stems(spec), spec.parts)]
+
+
+def _write_model(spec: ObjectSpec, model_name: str, folder: Path) -> None:
+    visuals, collisions = [], []
+    mu = _f(spec.friction)
+    for name, part in zip(_part_file_stems(spec), spec.parts):
         _export_obj(part.mesh, folder / f"{name}.obj")
         rgba = " ".join(_f(c) for c in part.rgba)
         visuals.append(

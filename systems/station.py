@@ -32,11 +32,12 @@ from systems.cameras import (
 )
 from systems.errors import ScenarioError
 from systems.furniture import FurniturePiece
+from perception.objects import ObjectSpec
 from systems.layout import Layout, object_spec
 from systems.object_assets import object_sdf_path
 from systems.robot import GravityCompensation, RobotHandles, add_robot, command_vector
 from systems.robot import mount_transform, set_default_positions
-from systems.scenario import JointKnot, Scenario
+from systems.scenario import JointKnot, RoomConfig, Scenario
 
 ROOM_LABEL_KIND = "room"
 FLOOR_COLOR = (0.55, 0.55, 0.52, 1.0)
@@ -79,8 +80,8 @@ class Station:
         return frame.CalcPoseInWorld(plant_context) @ config.X_PB.GetDeterministicValue()
 
 
-def _add_room(plant: MultibodyPlant, scenario: Scenario) -> None:
-    room = scenario.room
+def add_room(plant: MultibodyPlant, room: RoomConfig) -> None:
+    """Floor and four walls, registered on the world body (render label 0)."""
     world = plant.world_body()
     sx, sy = room.size
     t, h = room.wall_thickness, room.wall_height
@@ -98,7 +99,7 @@ def _add_room(plant: MultibodyPlant, scenario: Scenario) -> None:
                                         FURNITURE_FRICTION)
 
 
-def _add_furniture(plant: MultibodyPlant, piece: FurniturePiece) -> int:
+def add_furniture(plant: MultibodyPlant, piece: FurniturePiece) -> int:
     """A welded body per piece so that each piece has its own render label."""
     instance = plant.AddModelInstance(f"furniture_{piece.name}")
     body = plant.AddRigidBody(piece.name, instance,
@@ -110,6 +111,14 @@ def _add_furniture(plant: MultibodyPlant, piece: FurniturePiece) -> int:
         plant.RegisterVisualGeometry(body, X, Box(*box.size), box.name, np.array(piece.color))
         plant.RegisterCollisionGeometry(body, X, Box(*box.size), box.name, FURNITURE_FRICTION)
     return int(body.index())
+
+
+def add_object_model(plant: MultibodyPlant, parser: Parser, spec: ObjectSpec, name: str,
+                     cache_dir: Path | None = None):
+    """A library object as a free body named ``name``; returns (model instance, body)."""
+    (instance,) = parser.AddModels(str(object_sdf_path(spec, cache_dir)))
+    plant.RenameModelInstance(instance, name)
+    return instance, plant.GetBodyByName("body", instance)
 
 
 def _robot_mount(scenario: Scenario, layout: Layout) -> RigidTransform:
@@ -183,11 +192,11 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
     parser.SetAutoRenaming(True)
     labels: dict[int, LabelInfo] = {0: LabelInfo(ROOM_LABEL_KIND, "room")}
 
-    _add_room(plant, scenario)
+    add_room(plant, scenario.room)
     if scenario.directives:
         ProcessModelDirectives(ModelDirectives(directives=scenario.directives), plant, parser)
     for piece in layout.furniture:
-        labels[_add_furniture(plant, piece)] = LabelInfo("furniture", piece.name, piece.kind)
+        labels[add_furniture(plant, piece)] = LabelInfo("furniture", piece.name, piece.kind)
 
     handles = add_robot(plant, scenario.robot.model, _robot_mount(scenario, layout))
     for instance in handles.instances:
@@ -197,9 +206,7 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
     object_instances: dict[str, ModelInstanceIndex] = {}
     for placed in layout.objects:
         spec = object_spec(placed.category, placed.variant, placed.seed)
-        (instance,) = parser.AddModels(str(object_sdf_path(spec, cache_dir)))
-        plant.RenameModelInstance(instance, placed.name)
-        body = plant.GetBodyByName("body", instance)
+        instance, body = add_object_model(plant, parser, spec, placed.name, cache_dir)
         X_WO = RigidTransform(RollPitchYaw(0.0, 0.0, placed.yaw),
                               [placed.xyz[0], placed.xyz[1], placed.xyz[2] + 1e-3])
         plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
