@@ -203,7 +203,7 @@ def generate_group(root: Path, config: DatasetConfig, group: int, split: str,
     count = min(config.group_size, config.num_images - first)
     render = DatasetRenderConfig(
         width=config.width, height=config.height, fov_y_deg=config.fov_y_deg,
-        instances_per_category=config.max_instances, pool_refresh=count + 1,
+        instances_per_category=config.max_instances, pool_refresh=10**9,  # one pool per group
         lighting_variants=config.lighting_variants, min_visible_pixels=config.min_visible_pixels,
     )
     renderer = DatasetSceneRenderer(render, content.categories,

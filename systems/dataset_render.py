@@ -176,7 +176,9 @@ class DatasetSceneRenderer:
                 # later pools load instead of exporting meshes again.
                 spec = generate_object(category, variant, int(rng.integers(0, APPEARANCE_SEEDS)))
                 body = self._add_visual_object(plant, spec, f"{category}_{k}", cache)
-                entries.append({"spec": spec, "body": body})
+                # Size queries on trimesh meshes are slow: ask once per pool object.
+                entries.append({"spec": spec, "body": body, "extents": np.asarray(spec.extents),
+                                "radius": float(spec.footprint_radius)})
             self.pool[category] = entries
         plant.Finalize()
         self.renderers = []
@@ -192,6 +194,7 @@ class DatasetSceneRenderer:
         self.sg_context = scene_graph.GetMyContextFromRoot(self.context)
         self.world_frame_id = scene_graph.world_frame_id()
         self._scenes_since_build = 0
+        self._placed_bodies: list = []
         for entries in self.pool.values():
             for entry in entries:
                 self._park(entry["body"])
@@ -216,22 +219,28 @@ class DatasetSceneRenderer:
         self.plant.SetFreeBodyPose(self.plant_context, body, RigidTransform(list(PARK_XYZ)))
 
     # ------------------------------------------------------------------ scenes
-    def _place(self, surface: Surface, specs: list, rng: np.random.Generator) -> list | None:
-        """Non-overlapping (xy, yaw) on the surface for every spec, or None."""
+    def _place(self, surface: Surface, entries: list[dict],
+               rng: np.random.Generator) -> list | None:
+        """Non-overlapping (xy, yaw) on the surface for every pool entry, or None.
+
+        The largest footprints go first, when the surface is still empty.
+        """
         circles: list[tuple[float, float, float]] = []
-        poses = []
-        for spec in specs:
+        poses: list = [None] * len(entries)
+        for i in sorted(range(len(entries)), key=lambda i: -entries[i]["radius"]):
+            extents, r = entries[i]["extents"], entries[i]["radius"]
+            if extents[2] >= surface.clearance:
+                return None
             for _ in range(60):
                 yaw = float(rng.uniform(-math.pi, math.pi))
-                hx, hy = rotated_half_extents(np.asarray(spec.extents), yaw)
+                hx, hy = rotated_half_extents(extents, yaw)
                 fx, fy = surface.half_size[0] - hx - EDGE, surface.half_size[1] - hy - EDGE
-                if fx <= 0 or fy <= 0 or spec.extents[2] >= surface.clearance:
-                    return None
+                if fx <= 0 or fy <= 0:
+                    continue
                 xy = (float(rng.uniform(-fx, fx)), float(rng.uniform(-fy, fy)))
-                r = float(spec.footprint_radius)
                 if all(math.hypot(xy[0] - cx, xy[1] - cy) >= r + cr + GAP for cx, cy, cr in circles):
                     circles.append((xy[0], xy[1], r))
-                    poses.append((xy, yaw))
+                    poses[i] = (xy, yaw)
                     break
             else:
                 return None
@@ -260,7 +269,6 @@ class DatasetSceneRenderer:
         """Place the requested objects on a random surface and render; None if they don't fit."""
         if self._scenes_since_build >= self.config.pool_refresh:
             self._build()
-        self._scenes_since_build += 1
         counts: dict[str, int] = {}
         chosen = []
         for request in requests:
@@ -275,14 +283,14 @@ class DatasetSceneRenderer:
         poses = None
         for index in order:
             surface = surfaces[int(index)]
-            poses = self._place(surface, [entry["spec"] for _, entry in chosen], rng)
+            poses = self._place(surface, [entry for _, entry in chosen], rng)
             if poses is not None:
                 break
         if poses is None:
             return None
-        for entries in self.pool.values():
-            for entry in entries:
-                self._park(entry["body"])
+        for body in self._placed_bodies:  # the previous scene's objects go back to the park
+            self._park(body)
+        self._placed_bodies = [entry["body"] for _, entry in chosen]
         placed = []
         for (request, entry), (xy, yaw) in zip(chosen, poses):
             x, y = surface.to_world(xy)
@@ -308,5 +316,6 @@ class DatasetSceneRenderer:
             spec = entry["spec"]
             objects.append(SceneObject(spec.category, spec.variant, spec.seed, spec.held_out,
                                        request.role, label_id, label == label_id, xyz, yaw))
+        self._scenes_since_build += 1
         return RenderedScene(rgb, label, depth, objects, surface.furniture, lighting,
                              X_WC.GetAsMatrix4())
