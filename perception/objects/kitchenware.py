@@ -1,7 +1,7 @@
 """Generators for vessels and tableware: mug, cup, bottle, bowl, plate.
 
 All are revolved (radius, z) profiles about the z axis; handles are capped tubes swept along a
-half-ellipse whose ends sit inside the wall. Sizes are real-world (metres) and masses are of
+half-ellipse whose ends sit inside the wall (:func:`shapes.loop_handle`). Sizes are real-world (metres) and masses are of
 the object as found on a desk or table (bottles full).
 """
 
@@ -11,31 +11,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import trimesh
 
 from perception.objects import shapes
 from perception.objects.appearance import pick_color
 from perception.objects.spec import BuildContext, CategoryDef, ObjectPart
-
-
-def _handle(
-    x_low: float,
-    x_high: float,
-    z_low: float,
-    z_high: float,
-    reach: float,
-    thick: float,
-    width: float,
-) -> trimesh.Trimesh:
-    """A handle in the xz plane on the +x side: a half-ellipse from (x_low, z_low) out by
-    ``reach`` and back to (x_high, z_high); its ends are horizontal so they sink into a wall."""
-    phi = np.linspace(0.0, np.pi, 28)
-    x_base = x_low + (x_high - x_low) * (1.0 - np.cos(phi)) / 2.0
-    x = x_base + reach * np.sin(phi)
-    zc, h = (z_low + z_high) / 2.0, (z_high - z_low) / 2.0
-    z = zc - h * np.cos(phi)
-    path = np.column_stack([x, np.zeros_like(x), z])
-    return shapes.tube(path, thick, width, sections=14, binormal_hint=(0.0, 1.0, 0.0))
 
 
 def _vessel_with_handle(
@@ -58,7 +37,7 @@ def _vessel_with_handle(
             return rb + (rt - rb) * z / height - wall / 2.0
 
         parts.append(
-            ObjectPart("handle", _handle(wall_mid(zl), wall_mid(zh), zl, zh, ctx.size(reach), thick, width), color)
+            ObjectPart("handle", shapes.loop_handle(wall_mid(zl), wall_mid(zh), zl, zh, ctx.size(reach), thick, width), color)
         )
     if p.get("rim_bead"):
         bead_r, bead_palette = p["rim_bead"]

@@ -12,11 +12,38 @@ import zlib
 
 import numpy as np
 
-from perception.objects import household, kitchenware, stationery
+from perception.objects import (
+    bags,
+    cookware,
+    decor,
+    electronics,
+    household,
+    kitchenware,
+    office,
+    stationery,
+    tableware,
+    textiles,
+    tools,
+    utensils,
+)
 from perception.objects.spec import GENERATOR_VERSION, BuildContext, CategoryDef, CategoryInfo, ObjectPart, ObjectSpec
 
 _DEFS: dict[str, CategoryDef] = {
-    d.name: d for d in (*kitchenware.CATEGORY_DEFS, *stationery.CATEGORY_DEFS, *household.CATEGORY_DEFS)
+    d.name: d
+    for d in (
+        *kitchenware.CATEGORY_DEFS,
+        *stationery.CATEGORY_DEFS,
+        *household.CATEGORY_DEFS,
+        *utensils.CATEGORY_DEFS,
+        *cookware.CATEGORY_DEFS,
+        *tableware.CATEGORY_DEFS,
+        *office.CATEGORY_DEFS,
+        *electronics.CATEGORY_DEFS,
+        *textiles.CATEGORY_DEFS,
+        *bags.CATEGORY_DEFS,
+        *decor.CATEGORY_DEFS,
+        *tools.CATEGORY_DEFS,
+    )
 }
 
 CATEGORIES: tuple[str, ...] = tuple(_DEFS)

@@ -95,8 +95,7 @@ def build_notebook(p: Mapping[str, Any], ctx: BuildContext) -> list[ObjectPart]:
         band = shapes.box_between((w / 2.0 - 0.025, -l / 2.0, t), (w / 2.0 - 0.017, l / 2.0, t + 0.0008))
         parts.append(ObjectPart("band", band, pick_color(ctx.rng, "dark_metal"), collision=False))
     if top_edge:
-        parts = [ObjectPart(q.name, shapes.rotated(q.mesh, -np.pi / 2.0, (0, 0, 1)), q.rgba, q.collision)
-                 for q in parts]
+        parts = shapes.rotated_parts(parts, -np.pi / 2.0, (0, 0, 1))
     return parts
 
 
@@ -176,7 +175,7 @@ def build_pen(p: Mapping[str, Any], ctx: BuildContext) -> list[ObjectPart]:
         if squash != 1.0:
             m.apply_scale((1.0, squash, 1.0))
         # local z (pen axis) -> world -x, local x (clip side) -> world +z
-        m = shapes.rotated(m, -np.pi / 2.0, (0.0, 1.0, 0.0))
+        m = shapes.lay_along_x(m)
         out.append(ObjectPart(q.name, m, q.rgba, q.collision))
     return out
 
