@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 from afx import dataset_command, kb_command, run_command
+from afx import decompose_command
 
 app = typer.Typer(
     help="Task-oriented mobile manipulation in a headless Drake simulation (Afford-X).",
@@ -13,6 +14,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 app.command("run")(run_command.run)
+app.command("decompose")(decompose_command.decompose)
 app.add_typer(dataset_command.app, name="dataset")
 app.add_typer(kb_command.app, name="kb")
 

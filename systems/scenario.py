@@ -143,20 +143,35 @@ class AffordXPerception:
 
 @dc.dataclass
 class ScriptedDecomposer:
-    """Goals decomposed from the goal library shipped in assets/."""
+    """Goals decomposed from a goal library, matched by MiniLM similarity (docs/decomposition.md)."""
 
-    min_similarity: float = 0.6
+    # Cosine similarity below which a goal in other words matches nothing (an error listing
+    # the nearest goals). Measured: paraphrases >= 0.60, unrelated sentences <= 0.51.
+    min_similarity: float = 0.55
+    # Goal library YAML; empty means assets/decomposition/goals.yaml.
+    library: str = ""
 
 
 @dc.dataclass
 class LlmDecomposer:
-    """An OpenAI-compatible chat endpoint; the key is read from ``api_key_env`` only."""
+    """An OpenAI-compatible chat endpoint; the key is read from ``api_key_env`` only.
+
+    Answers are validated and retried; when none passes, the scripted decomposer answers and
+    the run's events record why.
+    """
 
     base_url: str = "http://127.0.0.1:8080/v1"
     model: str = ""
     api_key_env: str = "AFX_LLM_API_KEY"
     timeout_s: float = 20.0
     max_retries: int = 2
+    # How the JSON schema is sent: json_object (llama-cpp-python), json_schema (OpenAI), none.
+    response_format: str = "json_object"
+    # Only tasks of the knowledge base (assets/knowledge/tasks.yaml), which perception can
+    # serve and the evaluation can score; false allows any "<verb phrase> with something".
+    known_tasks_only: bool = True
+    # The scripted fallback's settings.
+    fallback: ScriptedDecomposer = dc.field(default_factory=ScriptedDecomposer)
 
 
 @dc.dataclass
@@ -165,11 +180,62 @@ class GroundTruthMapping:
 
 
 @dc.dataclass
-class SlamMapping:
-    """KISS-ICP odometry fused with wheel odometry in a GTSAM pose graph."""
+class DepthNoise:
+    """What a real depth camera does to rendered (perfect) depth, applied before mapping."""
 
+    enabled: bool = True
+    # Axial noise std sigma(z) = sigma_base + sigma_quadratic * (z - sigma_offset)^2 metres:
+    # the structured-light model of Nguyen, Izadi & Lovell (2012), 0.0012 + 0.0019 (z - 0.4)^2.
+    sigma_base: float = 0.0012
+    sigma_quadratic: float = 0.0019
+    sigma_offset: float = 0.4
+    # No return where the surface is seen more than this far from head-on (its normal).
+    grazing_angle_deg: float = 78.0
+    # No return next to a depth jump larger than this fraction of the pixel's depth.
+    edge_jump: float = 0.05
+    # Fraction of the remaining pixels that return nothing, at random.
+    dropout: float = 0.02
+
+
+@dc.dataclass
+class WheelOdometryNoise:
+    """Wheel odometry from the base joints: random noise and slow systematic drift."""
+
+    enabled: bool = True
+    # Random walk: metres per sqrt(metre travelled), degrees per sqrt(radian turned).
+    translation_sigma: float = 0.004
+    rotation_sigma_deg: float = 0.4
+    # Systematic: fractional error of distances and of turns, and heading drift per metre.
+    scale_error: float = 0.015
+    rotation_scale_error: float = -0.01
+    heading_drift_deg_per_m: float = 0.3
+
+
+@dc.dataclass
+class SlamMapping:
+    """KISS-ICP odometry fused with wheel odometry in a GTSAM pose graph (docs/mapping.md)."""
+
+    # Robot-mounted cameras whose depth is mapped (the same fps); the first drives odometry.
+    cameras: list[str] = dc.field(default_factory=lambda: ["head"])
+    # KISS-ICP voxel size and the map's voxel size, metres.
     voxel_size: float = 0.05
+    # Depth used, metres along the optical axis.
+    min_range: float = 0.3
     max_range: float = 5.0
+    # A new keyframe (pose-graph node) after this much base motion.
+    keyframe_distance: float = 0.2
+    keyframe_angle_deg: float = 10.0
+    # Loop closures: earlier keyframes within this distance and heading difference are
+    # candidates, accepted when ICP overlaps at least loop_min_fitness within loop_max_rmse.
+    loop_radius: float = 1.0
+    loop_max_angle_deg: float = 45.0
+    loop_min_fitness: float = 0.5
+    loop_max_rmse: float = 0.02
+    # 2D occupancy grid for base navigation: cell size and the obstacle height band [lo, hi].
+    occupancy_resolution: float = 0.05
+    obstacle_heights: list[float] = dc.field(default_factory=lambda: [0.06, 1.6])
+    depth_noise: DepthNoise = dc.field(default_factory=DepthNoise)
+    wheel_odometry: WheelOdometryNoise = dc.field(default_factory=WheelOdometryNoise)
 
 
 @dc.dataclass
