@@ -45,7 +45,7 @@ from systems.errors import ScenarioError
 from systems.schema_check import SchemaMismatch, check, load_raw
 
 SPLITS = ("train", "val", "test")
-PLANS_PER_IMAGE = 6  # fresh plans of the same composition type before giving up
+PLANS_PER_IMAGE = 10  # fresh plans of the same composition type before giving up
 
 
 @dc.dataclass
@@ -195,6 +195,35 @@ def write_metadata(root: Path, config: DatasetConfig, knowledge_base, splits: li
     path.write_text(json.dumps(meta, indent=1) + "\n")
 
 
+def _render_until_visible(renderer: DatasetSceneRenderer, content: SplitContent,
+                          rng: np.random.Generator, composition: CompositionConfig,
+                          config: DatasetConfig):
+    """(plan, scene, visible objects, visible target categories) with every target visible.
+
+    A plan is re-rendered (new placement and camera) up to ``max_attempts`` times while a
+    target stays hidden, and replaced by a new plan of the same composition type when its
+    objects fit on no surface; None after ``PLANS_PER_IMAGE`` plans.
+    """
+    kind = draw_composition(rng, composition)
+    for _ in range(PLANS_PER_IMAGE):
+        plan = plan_scene(content.tasks, content.categories, rng, composition, kind)
+        requests = [ObjectRequest(c, "target") for c in plan.targets]
+        requests += [ObjectRequest(c, "distractor") for c in plan.distractors]
+        misses = 0
+        for _ in range(config.max_attempts):
+            scene = renderer.render(requests, rng)
+            if scene is None:
+                misses += 1
+                if misses >= 2:
+                    break  # fits on no surface twice: a new plan, not more placements
+                continue
+            visible = [o for o in scene.objects if o.visible_pixels >= config.min_visible_pixels]
+            targets = [o.category for o in visible if o.role == "target"]
+            if len(targets) == len(plan.targets):
+                return plan, scene, visible, targets
+    return None
+
+
 def generate_group(root: Path, config: DatasetConfig, group: int, split: str,
                    content: SplitContent, knowledge_tasks: dict, progress=None) -> int:
     """Render one scene group into the record store; returns the number of images."""
@@ -216,20 +245,10 @@ def generate_group(root: Path, config: DatasetConfig, group: int, split: str,
         for k in range(count):
             image_id = first + k
             rng = np.random.default_rng([config.seed, group, k])
+            found = _render_until_visible(renderer, content, rng, composition, config)
             record = None
-            kind = draw_composition(rng, composition)
-            for attempt in range(PLANS_PER_IMAGE * config.max_attempts):
-                if attempt % config.max_attempts == 0:
-                    plan = plan_scene(content.tasks, content.categories, rng, composition, kind)
-                    requests = [ObjectRequest(c, "target") for c in plan.targets]
-                    requests += [ObjectRequest(c, "distractor") for c in plan.distractors]
-                scene = renderer.render(requests, rng)
-                if scene is None:
-                    continue
-                visible = [o for o in scene.objects if o.visible_pixels >= config.min_visible_pixels]
-                targets = [o.category for o in visible if o.role == "target"]
-                if len(targets) < len(plan.targets) and plan.targets:
-                    continue  # a planned target is hidden: draw again
+            if found is not None:
+                plan, scene, visible, targets = found
                 task = knowledge_tasks[plan.task]
                 record = ImageRecord(
                     image_id=image_id, file_name=f"{split}/{image_id:07d}.png", split=split,
@@ -251,10 +270,9 @@ def generate_group(root: Path, config: DatasetConfig, group: int, split: str,
                     label_dir.mkdir(parents=True, exist_ok=True)
                     Image.fromarray(scene.label.astype(np.uint16)).save(
                         label_dir / f"{image_id:07d}.png")
-                break
             if record is None:
                 raise RuntimeError(f"image {image_id}: no scene with every target visible in "
-                                   f"{PLANS_PER_IMAGE * config.max_attempts} renders")
+                                   f"{PLANS_PER_IMAGE} plans of {config.max_attempts} renders each")
             write_record(handle, record)
             if progress is not None:
                 progress(1)

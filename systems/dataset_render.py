@@ -225,6 +225,9 @@ class DatasetSceneRenderer:
 
         The largest footprints go first, when the surface is still empty.
         """
+        area = 4.0 * surface.half_size[0] * surface.half_size[1]
+        if sum(math.pi * e["radius"] ** 2 for e in entries) > 1.2 * area:
+            return None  # far more footprint than surface: don't try 60 positions each
         circles: list[tuple[float, float, float]] = []
         poses: list = [None] * len(entries)
         for i in sorted(range(len(entries)), key=lambda i: -entries[i]["radius"]):
