@@ -1,0 +1,117 @@
+"""Grasp planning on single-view clouds of library objects, checked against the true mesh."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial import cKDTree
+
+from perception.objects import generate_object
+from planning.failures import PlanningFailure
+from planning.grasp import GraspPlan, gripper_boxes_world, plan_grasps
+from planning.obstacles import ObstacleBox, boxes_overlap, points_in_box
+from planning.robot_model import RobotPlacement
+from planning.scene import PlanningScene
+
+TABLE_TOP = 0.75
+TABLE = ObstacleBox((0.7, 0.0, TABLE_TOP - 0.015), (0.8, 1.2, 0.03), 0.0, "table_top")
+VIEWPOINT = np.array([-0.12, 0.0, 1.39])  # the head camera of a base at the origin
+FRICTION_CONE_COS = math.cos(math.radians(40.0))
+
+
+def posed_mesh(category: str, variant: int, xy=(0.62, -0.14), yaw: float = 0.5,
+               seed: int = 1) -> trimesh.Trimesh:
+    """A library object standing on the table top at ``xy``, turned by ``yaw``."""
+    mesh = generate_object(category, variant, seed).combined_mesh().copy()
+    X = np.eye(4)
+    X[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+    X[:3, 3] = [xy[0], xy[1], TABLE_TOP]
+    mesh.apply_transform(X)
+    return mesh
+
+
+def view_cloud(mesh: trimesh.Trimesh, viewpoint: np.ndarray, samples: int = 30000,
+               pixel: float = 0.0015, seed: int = 0) -> np.ndarray:
+    """Surface points a camera at ``viewpoint`` sees: dense samples kept by a z-buffer of
+    ``pixel``-sized cells at the object's distance (nearest surface per cell)."""
+    points, _ = trimesh.sample.sample_surface(mesh, samples, seed=seed)
+    d = points - viewpoint
+    forward = points.mean(axis=0) - viewpoint
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    depth = d @ forward
+    scale = pixel / np.median(depth)
+    cells = np.floor(np.column_stack([d @ right, d @ up]) / depth[:, None] / scale).astype(int)
+    order = np.lexsort((depth, cells[:, 1], cells[:, 0]))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = np.any(cells[order][1:] != cells[order][:-1], axis=1)
+    nearest = depth[order][first][np.cumsum(first) - 1]
+    keep = np.zeros(len(points), dtype=bool)
+    keep[order[depth[order] <= nearest + 0.002]] = True
+    return points[keep]
+
+
+def true_normals(mesh: trimesh.Trimesh, points: np.ndarray, samples: int = 60000) -> np.ndarray:
+    """Face normals of the true surface nearest to each point."""
+    surface, faces = trimesh.sample.sample_surface(mesh, samples, seed=3)
+    _, index = cKDTree(surface).query(points)
+    return mesh.face_normals[faces[index]]
+
+
+def _check_grasp(mesh: trimesh.Trimesh, plan: GraspPlan) -> None:
+    grasp = plan.grasps[0]
+    axis = grasp.closing_axis
+    # Antipodal on the true surface: both contact normals lie along the closing axis.
+    normals = true_normals(mesh, grasp.contacts)
+    assert np.all(np.abs(normals @ axis) >= FRICTION_CONE_COS), np.abs(normals @ axis)
+    assert 0.0 < grasp.width < grasp.opening <= 0.11
+    # Collision-free: no true surface point inside the gripper (pads open, swept back along
+    # the approach to the pre-grasp pose), and the gripper clear of the table top.
+    surface, _ = trimesh.sample.sample_surface(mesh, 40000, seed=5)
+    for name, centre, R, half in gripper_boxes_world(grasp.pose, grasp.opening, 0.10):
+        assert not np.any(points_in_box(surface, centre, R, half)), name
+        assert not boxes_overlap(centre, R, half, np.asarray(TABLE.center), TABLE.rotation(),
+                                 TABLE.half), name
+
+
+@pytest.mark.parametrize("category, variant", [("box", 3), ("mug", 0), ("pen", 0)])
+def test_grasps_are_antipodal_and_collision_free(category: str, variant: int) -> None:
+    mesh = posed_mesh(category, variant)
+    cloud = view_cloud(mesh, VIEWPOINT)
+    plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP)
+    assert isinstance(plan, GraspPlan), plan
+    scores = [g.score for g in plan.grasps]
+    assert scores == sorted(scores, reverse=True)
+    _check_grasp(mesh, plan)
+
+
+def test_grasp_is_reachable_by_the_arm() -> None:
+    mesh = posed_mesh("box", 3)
+    cloud = view_cloud(mesh, VIEWPOINT)
+    scene = PlanningScene(RobotPlacement.mobile(0.0, 0.0, 0.0, 0.7), [TABLE])
+    plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP,
+                       scene=scene)
+    assert isinstance(plan, GraspPlan), plan
+    grasp = plan.grasps[0]
+    assert grasp.q_grasp is not None and grasp.q_pregrasp is not None
+    reached = scene.tcp_pose(grasp.q_grasp)
+    assert np.linalg.norm(reached.translation() - grasp.pose.translation()) < 0.002
+    assert scene.config_free(grasp.q_pregrasp)
+
+
+def test_too_wide_and_empty_objects_fail_typed() -> None:
+    wide = view_cloud(posed_mesh("box", 0), VIEWPOINT)  # 0.15 x 0.20 m: wider than 0.11 m
+    result = plan_grasps(wide, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP)
+    assert isinstance(result, PlanningFailure) and result.kind == "no_grasp"
+    empty = plan_grasps(np.zeros((3, 3)), None)
+    assert isinstance(empty, PlanningFailure) and empty.kind == "bad_input"
+    far = view_cloud(posed_mesh("box", 3, xy=(2.5, 0.0)), VIEWPOINT)
+    scene = PlanningScene(RobotPlacement.mobile(0.0, 0.0, 0.0, 0.7))
+    unreachable = plan_grasps(far, None, viewpoint=VIEWPOINT, support_z=TABLE_TOP, scene=scene)
+    assert isinstance(unreachable, PlanningFailure) and unreachable.kind == "no_grasp"
+    assert "reachable" in unreachable.reason

@@ -1,0 +1,108 @@
+"""Arm motion: IK, RRT-Connect around obstacles, pick and place, typed failures."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from planning.arm_motion import (
+    MotionConfig,
+    plan_arm_motion,
+    plan_pick_and_place,
+    sample_trajectory,
+    time_segments,
+)
+from planning.failures import PlanningFailure
+from planning.grasp import GraspPlan, plan_grasps
+from planning.ik import solve_ik
+from planning.obstacles import ObstacleBox, cloud_to_boxes
+from planning.robot_model import ARM_READY_POSTURE, RobotPlacement
+from planning.scene import PlanningScene
+from planning.timing import TimingConfig
+from tests.test_planning_grasp import TABLE, TABLE_TOP, VIEWPOINT, posed_mesh, view_cloud
+
+STOW = np.array([-1.57, 0.6, 0.0, -2.0, 0.0, -1.0, 0.0])  # systems.scenario.STOW_ARM_POSTURE
+PLACEMENT = RobotPlacement.mobile(0.0, 0.0, 0.0, 0.7)
+DOWN = RotationMatrix.MakeXRotation(np.pi)  # tool z pointing down
+
+
+def _min_distance(scene: PlanningScene, q: np.ndarray) -> float:
+    """Smallest signed distance between robot and world geometry, straight from the
+    SceneGraph query (no checker, no padding): an independent collision test."""
+    context = scene.diagram.CreateDefaultContext()
+    scene.plant.SetPositions(scene.plant.GetMyMutableContextFromRoot(context), q)
+    graph = scene.diagram.scene_graph()
+    query = graph.get_query_output_port().Eval(graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    robot = {scene.plant.GetBodyFrameIdOrThrow(b.index()) for b in scene.robot_bodies}
+    best = np.inf
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(0.2):
+        a, b = inspector.GetFrameId(pair.id_A), inspector.GetFrameId(pair.id_B)
+        if (a in robot) != (b in robot):
+            best = min(best, pair.distance)
+    return best
+
+
+def test_path_around_an_obstacle_is_collision_free() -> None:
+    wall = ObstacleBox((0.55, -0.14, 1.0), (0.25, 0.04, 0.5), 0.0, "wall")
+    scene = PlanningScene(PLACEMENT, [TABLE, wall])
+    start = solve_ik(scene, RigidTransform(DOWN, [0.55, -0.40, 0.95]), 0.05, ARM_READY_POSTURE)
+    goal = solve_ik(scene, RigidTransform(DOWN, [0.55, 0.12, 0.95]), 0.05, ARM_READY_POSTURE)
+    assert not isinstance(start, PlanningFailure) and not isinstance(goal, PlanningFailure)
+    assert not scene.edge_free(start, goal), "the straight joint move should hit the wall"
+    path = plan_arm_motion(scene, scene.arm_q(start), scene.arm_q(goal), width=0.05,
+                           rng=np.random.default_rng(1))
+    assert not isinstance(path, PlanningFailure), path
+    np.testing.assert_allclose(path[0], start)
+    np.testing.assert_allclose(path[-1], goal)
+    for a, b in zip(path[:-1], path[1:]):  # every 5 mrad along each edge
+        for t in np.linspace(0.0, 1.0, int(np.ceil(np.max(np.abs(b - a)) / 0.005)) + 1):
+            assert _min_distance(scene, a + (b - a) * t) > 0.0
+
+
+def test_goals_that_cannot_be_served_fail_typed() -> None:
+    box = ObstacleBox((0.6, -0.14, 0.95), (0.2, 0.2, 0.2), 0.0, "block")
+    scene = PlanningScene(PLACEMENT, [TABLE, box])
+    far = plan_arm_motion(scene, STOW, RigidTransform(DOWN, [2.0, 0.0, 0.9]), width=0.05)
+    assert isinstance(far, PlanningFailure) and far.kind == "unreachable"
+    inside = plan_arm_motion(scene, STOW, RigidTransform(DOWN, [0.6, -0.14, 0.95]), width=0.05)
+    assert isinstance(inside, PlanningFailure) and inside.kind == "unreachable"
+    # A free goal behind a wall, and no budget to go around it.
+    wall = ObstacleBox((0.55, -0.14, 1.0), (0.25, 0.04, 0.5), 0.0, "wall")
+    walled = PlanningScene(PLACEMENT, [TABLE, wall])
+    start = solve_ik(walled, RigidTransform(DOWN, [0.55, -0.40, 0.95]), 0.05, ARM_READY_POSTURE)
+    goal = solve_ik(walled, RigidTransform(DOWN, [0.55, 0.12, 0.95]), 0.05, ARM_READY_POSTURE)
+    result = plan_arm_motion(walled, walled.arm_q(start), walled.arm_q(goal), width=0.05,
+                             config=MotionConfig(rrt_max_nodes=3))
+    assert isinstance(result, PlanningFailure) and result.kind == "no_path"
+    assert "RRT-Connect" in result.reason
+
+
+def test_pick_and_place_plan_is_timed_and_collision_free() -> None:
+    mesh = posed_mesh("box", 3)
+    cloud = view_cloud(mesh, VIEWPOINT)
+    target = cloud_to_boxes(cloud, 0.02, known=[TABLE], known_margin=0.003, name="target")
+    scene = PlanningScene(PLACEMENT, [TABLE], (), target)
+    grasps = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE],
+                         support_z=TABLE_TOP, scene=scene, q_seed=STOW)
+    assert isinstance(grasps, GraspPlan), grasps
+    plan = plan_pick_and_place(scene, STOW, grasps.grasps, cloud, np.array([0.62, 0.15]),
+                               TABLE_TOP, support_z=TABLE_TOP, rng=np.random.default_rng(2))
+    assert not isinstance(plan, PlanningFailure), plan
+    assert [s.name for s in plan.segments] == ["approach", "descend", "lift", "carry", "place",
+                                               "retreat"]
+    timed = time_segments(scene, plan, TimingConfig())
+    assert not isinstance(timed, PlanningFailure), timed
+    # Segments join up, and the object ends up where it was asked to go.
+    for a, b in zip(plan.segments[:-1], plan.segments[1:]):
+        np.testing.assert_allclose(scene.arm_q(a.path[-1]), scene.arm_q(b.path[0]), atol=1e-9)
+    place_q = plan.segment("place").path[-1]
+    moved = scene.tcp_pose(place_q).translation() - plan.held.X_WG.translation()
+    bottom = np.array([*cloud[:, :2].mean(axis=0), TABLE_TOP])
+    np.testing.assert_allclose((bottom + moved)[:2], [0.62, 0.15], atol=0.003)
+    assert abs((bottom + moved)[2] - (TABLE_TOP + MotionConfig().place_drop)) < 0.003
+    # The free-space moves keep clear of the table by the signed-distance query.
+    for name in ("approach", "carry"):
+        segment = plan.segment(name)
+        for arm_q in sample_trajectory(segment.timed.trajectory, 0.05):
+            assert _min_distance(scene, scene.full_q(arm_q, segment.width)) > 0.0, name

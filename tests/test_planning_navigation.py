@@ -1,0 +1,128 @@
+"""Base navigation: grid from furniture boxes, A* around furniture, standoff poses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planning.failures import PlanningFailure
+from planning.navigation import (
+    ARM_MOUNT_XY,
+    HEAD_CAMERA_XY,
+    ROBOT_FOOTPRINT,
+    BasePlanner,
+    OccupancyGrid,
+    plan_base_path,
+    time_base_path,
+)
+from planning.obstacles import ObstacleBox, boxes_overlap
+from planning.robot_model import RobotPlacement
+from planning.scene import PlanningScene
+from planning.timing import TimedTrajectory
+
+ROOM = [ObstacleBox((2.05, 0.0, 1.2), (0.1, 4.2, 2.4)),
+        ObstacleBox((-2.05, 0.0, 1.2), (0.1, 4.2, 2.4)),
+        ObstacleBox((0.0, 2.05, 1.2), (4.0, 0.1, 2.4)),
+        ObstacleBox((0.0, -2.05, 1.2), (4.0, 0.1, 2.4))]
+TABLE = ObstacleBox((0.0, 0.0, 0.375), (1.2, 0.8, 0.75), 0.4, "table")
+SHELF = ObstacleBox((-1.2, 1.5, 0.6), (0.9, 0.35, 1.2), 0.0, "shelf")
+FURNITURE = [TABLE, SHELF]
+
+
+def _grid() -> OccupancyGrid:
+    return OccupancyGrid.from_boxes(ROOM + FURNITURE, (-2.0, -2.0, 2.0, 2.0), 0.05)
+
+
+def _overlaps_furniture(pose: np.ndarray) -> bool:
+    robot = ROBOT_FOOTPRINT.as_box(pose)
+    return any(boxes_overlap(np.asarray(robot.center), robot.rotation(), robot.half,
+                             np.asarray(b.center), b.rotation(), b.half) for b in FURNITURE)
+
+
+def test_base_path_avoids_the_furniture() -> None:
+    planner = BasePlanner(_grid())
+    start, goal = np.array([-1.4, -0.9, 0.0]), np.array([1.0, 1.0, math.pi / 2])
+    # The straight line would drive through the table.
+    line = [start + (goal - start) * t for t in np.linspace(0.0, 1.0, 50)]
+    assert any(_overlaps_furniture(p) for p in line)
+    path = planner.plan(start, goal)
+    assert not isinstance(path, PlanningFailure), path
+    np.testing.assert_allclose(path.waypoints[0], start)
+    np.testing.assert_allclose(path.waypoints[-1][:2], goal[:2])
+    assert abs(math.remainder(path.waypoints[-1][2] - goal[2], 2 * math.pi)) < 1e-9
+    timed = time_base_path(planner, path)
+    assert isinstance(timed, TimedTrajectory), timed
+    trajectory = timed.trajectory
+    times = np.linspace(trajectory.start_time(), trajectory.end_time(), 600)
+    for pose in trajectory.vector_values(times).T:  # the footprint itself, exact boxes
+        assert not _overlaps_furniture(pose)
+        assert abs(pose[0]) < 2.0 and abs(pose[1]) < 2.0
+
+
+def test_standoff_pose_faces_the_target() -> None:
+    planner = BasePlanner(_grid())
+    target = np.array([0.35, -0.1])
+    for reference, distance in ((HEAD_CAMERA_XY, 0.9), (ARM_MOUNT_XY, 0.5)):
+        pose = planner.standoff_pose(target, distance, reference, prefer_xy=(-1.5, -1.5),
+                                     extra=(0.0, 0.1, 0.2))
+        assert not isinstance(pose, PlanningFailure), pose
+        assert planner.pose_free(pose) and not _overlaps_furniture(pose)
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        local = np.array([[c, s], [-s, c]]) @ (target - pose[:2])  # target in the base frame
+        assert abs(local[1] - reference[1]) < 0.04  # straight ahead of the reference point
+        assert distance - 0.04 <= local[0] - reference[0] <= distance + 0.24
+
+
+def test_place_pose_on_a_surface() -> None:
+    planner = BasePlanner(_grid())
+    top = ObstacleBox((0.0, 0.0, 0.735), (1.2, 0.8, 0.03), 0.4, "table_top")
+    result = planner.place_pose(top, 0.5, prefer_xy=(1.5, -1.5))
+    assert not isinstance(result, PlanningFailure), result
+    pose, point = result
+    assert top.contains_xy(point[None])[0] and planner.pose_free(pose)
+
+
+def test_unreachable_base_goals_fail_typed() -> None:
+    grid = _grid()
+    into_table = plan_base_path(grid, (-1.4, -0.9, 0.0), (0.0, 0.0, 0.0))
+    assert isinstance(into_table, PlanningFailure) and into_table.kind == "unreachable"
+    walled = OccupancyGrid.from_boxes(
+        ROOM + FURNITURE + [ObstacleBox((0.0, -0.9, 0.5), (4.0, 0.1, 1.0))],
+        (-2.0, -2.0, 2.0, 2.0), 0.05)  # a wall across the room
+    cut_off = plan_base_path(walled, (1.3, -1.5, -math.pi / 2), (1.0, 1.0, math.pi / 2))
+    assert isinstance(cut_off, PlanningFailure) and cut_off.kind == "no_path"
+    planner = BasePlanner(grid)
+    nowhere = planner.standoff_pose((0.0, 0.0), 0.3, ARM_MOUNT_XY)  # inside the table
+    assert isinstance(nowhere, PlanningFailure) and nowhere.kind == "unreachable"
+    bad = planner.plan((0.0, float("nan"), 0.0), (1.0, 1.0, 0.0))
+    assert isinstance(bad, PlanningFailure) and bad.kind == "bad_input"
+
+
+def test_footprint_covers_the_stowed_arm() -> None:
+    """Every robot collision geometry at the stow posture lies inside the footprint."""
+    from systems.scenario import STOW_ARM_POSTURE
+
+    scene = PlanningScene(RobotPlacement.mobile(0.0, 0.0, 0.0, 0.5))
+    context = scene.diagram.CreateDefaultContext()
+    scene.plant.SetPositions(scene.plant.GetMyMutableContextFromRoot(context),
+                             scene.full_q(np.array(STOW_ARM_POSTURE), 0.1))
+    graph = scene.diagram.scene_graph()
+    query = graph.get_query_output_port().Eval(graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    footprint = ROBOT_FOOTPRINT
+    for geometry in inspector.GetAllGeometryIds():
+        if inspector.GetProximityProperties(geometry) is None:  # visual only
+            continue
+        X = query.GetPoseInWorld(geometry)
+        R = X.rotation().matrix()
+        shape = inspector.GetShape(geometry)
+        if hasattr(shape, "width"):  # box: half extents along world x and y
+            half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+            reach = np.abs(R[:2, :]) @ half
+        else:  # cylinder about its local z
+            axial = np.abs(R[:2, 2]) * shape.length() / 2
+            reach = axial + shape.radius() * np.sqrt(np.maximum(0.0, 1.0 - R[:2, 2] ** 2))
+        x, y = X.translation()[:2]
+        assert footprint.x_min <= x - reach[0] and x + reach[0] <= footprint.x_max, geometry
+        assert footprint.y_min <= y - reach[1] and y + reach[1] <= footprint.y_max, geometry

@@ -1,0 +1,50 @@
+"""Obstacles from clouds: voxel columns, box overlap, what a depth view saw to be free."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planning.obstacles import DepthView, ObstacleBox, boxes_overlap, cloud_to_boxes, points_in_box
+
+TABLE = ObstacleBox((0.0, 0.0, 0.735), (1.0, 1.0, 0.03), 0.0, "table_top")
+
+
+def test_voxel_columns_cover_the_cloud_and_reach_the_table() -> None:
+    rng = np.random.default_rng(0)
+    top = np.column_stack([rng.uniform(-0.1, 0.1, 2000), rng.uniform(-0.05, 0.05, 2000),
+                           np.full(2000, 0.85)])  # the lid of a 10 cm tall box
+    table = np.column_stack([rng.uniform(-0.5, 0.5, 3000), rng.uniform(-0.5, 0.5, 3000),
+                             np.full(3000, 0.75)])  # the table top itself: known, dropped
+    boxes = cloud_to_boxes(np.vstack([top, table]), 0.02, known=[TABLE])
+    assert boxes
+    covered = np.zeros(len(top), dtype=bool)
+    for box in boxes:
+        covered |= box.contains(top, 1e-9)
+        assert abs((box.center[2] - box.size[2] / 2) - 0.75) < 1e-9  # filled down to the top
+    assert covered.all()
+    assert len(boxes) < 60  # 11 x 6 columns merged into a few boxes
+
+
+def test_box_overlap_agrees_with_sampling() -> None:
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        c1, c2 = rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.3, 0.3, 3)
+        h1, h2 = rng.uniform(0.02, 0.2, 3), rng.uniform(0.02, 0.2, 3)
+        R1 = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        R2 = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        samples = c2 + (rng.uniform(-1, 1, (4000, 3)) * h2) @ R2.T
+        if np.any(points_in_box(samples, c1, R1, h1)):
+            assert boxes_overlap(c1, R1, h1, c2, R2, h2)  # never misses an overlap
+
+
+def test_depth_view_tells_seen_free_from_unknown() -> None:
+    depth = np.full((48, 64), 1.0)  # a wall 1 m in front of the camera
+    view = DepthView(depth, 50.0, 50.0, 31.5, 23.5, np.eye(4))
+    points = np.array([[0.0, 0.0, 0.5],   # in front of the wall: seen free
+                       [0.0, 0.0, 1.5],   # behind it: unknown
+                       [5.0, 0.0, 1.0],   # outside the image: unknown
+                       [0.0, 0.0, -0.5]])  # behind the camera: unknown
+    np.testing.assert_array_equal(view.unknown(points), [False, True, True, True])
+    surface = ObstacleBox((0.0, 0.0, 1.2), (0.4, 0.4, 0.1), 0.0, "behind the wall")
+    hidden = view.unknown_above(surface, 0.1)
+    assert len(hidden) > 0 and np.all(hidden[:, 2] > 1.25)
