@@ -6,6 +6,7 @@ import typer
 
 from afx import dataset_command, kb_command, run_command
 from afx import decompose_command
+from afx import map_command
 
 app = typer.Typer(
     help="Task-oriented mobile manipulation in a headless Drake simulation (Afford-X).",
@@ -15,6 +16,7 @@ app = typer.Typer(
 )
 app.command("run")(run_command.run)
 app.command("decompose")(decompose_command.decompose)
+app.command("map")(map_command.map_scenario)
 app.add_typer(dataset_command.app, name="dataset")
 app.add_typer(kb_command.app, name="kb")
 

@@ -217,8 +217,9 @@ class SlamMapping:
 
     # Robot-mounted cameras whose depth is mapped (the same fps); the first drives odometry.
     cameras: list[str] = dc.field(default_factory=lambda: ["head"])
-    # KISS-ICP voxel size and the map's voxel size, metres.
+    # The map's voxel size and KISS-ICP's (its source points are 1.5x coarser), metres.
     voxel_size: float = 0.05
+    odometry_voxel_size: float = 0.08
     # Depth used, metres along the optical axis.
     min_range: float = 0.3
     max_range: float = 5.0
