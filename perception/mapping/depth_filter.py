@@ -28,8 +28,8 @@ def smooth_depth(depth: np.ndarray, radius: int = 2, tolerance: float = 0.03) ->
     for dy in range(-radius, radius + 1):
         for dx in range(-radius, radius + 1):
             neighbour = pad[radius + dy: radius + dy + h, radius + dx: radius + dx + w]
-            ok = pad_valid[radius + dy: radius + dy + h, radius + dx: radius + dx + w]
-            ok &= np.abs(neighbour - z) <= limit
+            ok = (pad_valid[radius + dy: radius + dy + h, radius + dx: radius + dx + w]
+                  & (np.abs(neighbour - z) <= limit))
             total += np.where(ok, neighbour, 0.0)
             count += ok
     result = np.full_like(z, np.inf)

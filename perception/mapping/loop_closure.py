@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from perception.mapping.registration import Alignment, RegistrationCloud, align, merge
-from perception.mapping.se2 import between, compose, from_transform, to_transform, wrap_angle
+from perception.mapping.se2 import between, from_transform, to_transform, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -116,7 +116,3 @@ class LoopDetector:
                 found.append(loop)
         return found
 
-
-def predicted_pose(poses: np.ndarray, loop: LoopClosure) -> np.ndarray:
-    """Where the loop says keyframe ``query`` is, given the match's pose."""
-    return compose(poses[loop.match], loop.delta)

@@ -1,13 +1,16 @@
 """The scene mapper: depth frames and wheel odometry in, base pose and map out.
 
 Per frame: the depth image becomes a cloud in the base frame (through the camera's
-extrinsics, which the head-tilt encoder gives), KISS-ICP registers it (seeded with the wheel
-odometry's motion), and the fused pose is the last keyframe's optimised pose composed with
-the KISS-ICP motion since. Every ``keyframe_distance`` / ``keyframe_angle_deg`` of motion a
-keyframe becomes a pose-graph node, tied to the previous one by the wheel-odometry and the
-KISS-ICP relative poses and by point-to-plane ICP against a submap of the last keyframes,
-and to earlier keyframes near it by verified loop closures. The map (keyframe clouds at the
-optimised poses) and the occupancy grid are rebuilt from the graph when asked for.
+extrinsics, which the head-tilt encoder gives) and KISS-ICP registers it, seeded with the
+wheel odometry's motion. Every ``keyframe_distance`` / ``keyframe_angle_deg`` of wheel
+motion a keyframe becomes a pose-graph node, tied to the previous one by the wheel-odometry
+and the KISS-ICP relative poses and by point-to-plane ICP against a submap of the last
+keyframes, and to earlier keyframes near it by verified loop closures. The fused pose of a
+frame is its keyframe's optimised pose composed with the wheel motion since: over a
+keyframe's 20 cm the wheels are accurate to millimetres and never jump, which frame-to-map
+ICP on noisy depth can (measured per keyframe step on mapping_tour: wheel 3 mm median,
+KISS-ICP 8 mm, submap ICP 2 mm). The map (keyframe clouds at the optimised poses) and the
+occupancy grid are rebuilt from the graph when asked for.
 
 Floor points (below ``floor_height`` in the base frame) carry no information about the
 base's planar motion and are most of a downward-looking camera's pixels, so registration
@@ -30,7 +33,7 @@ from perception.mapping.odometry import KissOdometry, KissSettings
 from perception.mapping.pose_graph import Constraint, PoseGraph, odometry_sigmas
 from perception.mapping.se2 import between, compose, from_transform, to_transform
 from perception.mapping.voxel_map import VoxelMap
-from perception.pointcloud import CameraIntrinsics, PointCloud, depth_to_cloud, transform_points
+from perception.pointcloud import CameraIntrinsics, PointCloud, depth_to_cloud
 
 
 @dataclass(frozen=True)
@@ -55,7 +58,7 @@ class MapperConfig:
     # Measurement sigmas: (metres, radians) always, and (per metre travelled, per metre
     # and radian turned); see pose_graph.odometry_sigmas.
     wheel_sigmas: tuple[tuple[float, float], tuple[float, float]] = ((0.003, 0.002), (0.03, 0.02))
-    kiss_sigmas: tuple[tuple[float, float], tuple[float, float]] = ((0.004, 0.003), (0.02, 0.03))
+    kiss_sigmas: tuple[tuple[float, float], tuple[float, float]] = ((0.006, 0.003), (0.04, 0.03))
     match_sigmas: tuple[float, float] = (0.004, 0.0015)
     occupancy_resolution: float = 0.05
     obstacle_heights: tuple[float, float] = (0.06, 1.6)
@@ -77,18 +80,21 @@ class FrameRecord:
 
 @dataclass
 class MapperTimings:
-    """Wall-clock seconds spent per stage, and frames processed."""
+    """Wall-clock seconds per stage (scan, odometry, baseline, map, matching, graph), the
+    total of ``process`` calls, and frames processed."""
 
     frames: int = 0
     keyframes: int = 0
+    process_s: float = 0.0
     seconds: dict[str, float] = field(default_factory=lambda: defaultdict(float))
 
     def add(self, stage: str, seconds: float) -> None:
         self.seconds[stage] += seconds
 
     def mapping_seconds(self) -> float:
-        """Time of the mapping pipeline itself (everything but the evaluation baseline)."""
-        return sum(v for k, v in self.seconds.items() if k != "baseline")
+        """Time of the mapping pipeline: scans to clouds and processing them, without the
+        KISS-ICP-alone baseline that only evaluation needs."""
+        return self.seconds["scan"] + self.process_s - self.seconds["baseline"]
 
     def summary(self) -> dict[str, float]:
         n = max(1, self.frames)
@@ -112,7 +118,6 @@ class SceneMapper:
         self.frames: list[FrameRecord] = []
         self.loop_closures: list[LoopClosure] = []
         self.timings = MapperTimings()
-        self._kiss_pose = np.zeros(3)  # KISS-ICP (with prior) pose in its own start frame
         self._kiss_at_keyframe: list[np.ndarray] = []
         self._wheel_at_keyframe: list[np.ndarray] = []
         self._last_wheel: np.ndarray | None = None
@@ -124,6 +129,7 @@ class SceneMapper:
                    rgb: np.ndarray | None = None) -> PointCloud:
         """One camera's depth as a cloud in the base frame, the robot's own body removed."""
         c = self.config
+        started = time.perf_counter()
         if c.smoothing_radius > 0:
             depth = smooth_depth(depth, c.smoothing_radius, c.smoothing_tolerance)
         cloud = depth_to_cloud(depth, intrinsics, rgb=rgb, min_range=c.min_range,
@@ -131,6 +137,7 @@ class SceneMapper:
         cloud = cloud.transformed(X_BC)
         lo, hi = np.asarray(c.robot_box[0]), np.asarray(c.robot_box[1])
         own = np.all((cloud.points >= lo) & (cloud.points <= hi), axis=1)
+        self.timings.add("scan", time.perf_counter() - started)
         return cloud.select(~own)
 
     def process(self, cloud_B: PointCloud, wheel_pose: np.ndarray, time_s: float) -> np.ndarray:
@@ -141,7 +148,7 @@ class SceneMapper:
         if len(structure) < 50:
             raise ValueError(f"scan at t={time_s:.2f} s has {len(structure)} points above the "
                              "floor: nothing to register")
-        started = time.perf_counter()
+        started = entered = time.perf_counter()
         prior = None if self._last_wheel is None else to_transform(
             between(self._last_wheel, wheel_pose))
         self._last_wheel = wheel_pose.copy()
@@ -154,7 +161,6 @@ class SceneMapper:
         else:
             baseline = np.full(3, np.nan)
 
-        started = time.perf_counter()
         if not self._kiss_at_keyframe:
             self._new_keyframe(0, cloud_B, structure, kiss_pose, wheel_pose)
         else:
@@ -167,7 +173,7 @@ class SceneMapper:
         offset = between(self._wheel_at_keyframe[key], wheel_pose)
         online = compose(self.graph.pose(key), offset)
         self.frames.append(FrameRecord(time_s, key, offset, online, baseline, wheel_pose.copy()))
-        self.timings.add("keyframes", time.perf_counter() - started)
+        self.timings.process_s += time.perf_counter() - entered
         self.timings.frames += 1
         return online
 
