@@ -44,7 +44,7 @@ class MotionConfig:
     shortcut_iterations: int = 60
     cartesian_step: float = 0.03  # m between IK points on straight moves
     pregrasp_distance: float = 0.10  # m back along the approach
-    lift_height: float = 0.12  # m straight up after closing
+    lift_height: float = 0.12  # m straight up after closing (half that if out of reach)
     place_drop: float = 0.01  # m between the object's bottom and the surface at release
     place_yaws_deg: tuple[float, ...] = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 180.0)
     max_grasps_tried: int = 4
@@ -339,24 +339,29 @@ def _pick_and_place_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp
     opening, width = grasp.opening, grasp.width
     X_WG = scene.tcp_pose(grasp.q_grasp)
     held = HeldObject(points, X_WG, support_z)
-    X_lift = translated(X_WG, [0.0, 0.0, config.lift_height])
     set_mode(scene, "holding", held)
     place = None
-    for yaw_deg in config.place_yaws_deg:
-        X_place = place_pose(X_WG, points, place_xy, surface_z, config.place_drop,
-                             math.radians(yaw_deg), support_z)
-        X_preplace = translated(X_place, [0.0, 0.0, config.lift_height])
-        q_pre = solve_ik(scene, X_preplace, width, scene.arm_q(grasp.q_grasp), IkConfig(), rng)
-        if isinstance(q_pre, PlanningFailure):
-            continue
-        q_place = solve_ik(scene, X_place, width, scene.arm_q(q_pre), IkConfig(), rng)
-        if not isinstance(q_place, PlanningFailure):
-            place = (X_place, X_preplace, q_pre, q_place)
+    # A tall object grasped high may only be liftable a little within reach.
+    for lift_height in (config.lift_height, 0.5 * config.lift_height):
+        for yaw_deg in config.place_yaws_deg:
+            X_place = place_pose(X_WG, points, place_xy, surface_z, config.place_drop,
+                                 math.radians(yaw_deg), support_z)
+            X_preplace = translated(X_place, [0.0, 0.0, lift_height])
+            q_pre = solve_ik(scene, X_preplace, width, scene.arm_q(grasp.q_grasp), IkConfig(),
+                             rng)
+            if isinstance(q_pre, PlanningFailure):
+                continue
+            q_place = solve_ik(scene, X_place, width, scene.arm_q(q_pre), IkConfig(), rng)
+            if not isinstance(q_place, PlanningFailure):  # the straight move down follows
+                place = (X_place, q_pre, lift_height)
+                break
+        if place is not None:
             break
     seconds["ik"] += time.perf_counter() - tic
     if place is None:
         return PlanningFailure("unreachable", "no reachable place pose")
-    X_place, X_preplace, q_preplace, q_place = place
+    X_place, q_preplace, lift_height = place
+    X_lift = translated(X_WG, [0.0, 0.0, lift_height])
 
     segments: list[ArmSegment] = []
     tic = time.perf_counter()
@@ -374,8 +379,6 @@ def _pick_and_place_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp
     if isinstance(descend, PlanningFailure):
         seconds["straight"] += time.perf_counter() - tic
         return PlanningFailure(descend.kind, f"descend: {descend.reason}")
-    descend[-1] = grasp.q_grasp if np.allclose(scene.tcp_pose(descend[-1]).translation(),
-                                               X_WG.translation(), atol=0.003) else descend[-1]
     segments.append(ArmSegment("descend", descend, opening, "touch_target"))
     set_mode(scene, "holding", held)
     q_closed = descend[-1].copy()
@@ -402,16 +405,14 @@ def _pick_and_place_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp
     set_mode(scene, "touch_target")  # the object stays behind; its old voxels are stale
     q_open = lower[-1].copy()
     q_open[scene.finger_indices] = scene.full_q(np.zeros(7), opening)[scene.finger_indices]
-    retreat_to = translated(X_place, -config.pregrasp_distance
-                            * X_place.rotation().matrix()[:, 2])
+    back = config.pregrasp_distance * lift_height / config.lift_height  # shorter near reach
+    retreat_to = translated(X_place, -back * X_place.rotation().matrix()[:, 2])
     retreat = cartesian_move(scene, q_open, retreat_to, opening, config, rng)
     seconds["straight"] += time.perf_counter() - tic
     if isinstance(retreat, PlanningFailure):
         return PlanningFailure(retreat.kind, f"retreat: {retreat.reason}")
     segments.append(ArmSegment("retreat", retreat, opening, "touch_target"))
-    grasp_used = Grasp(grasp.pose, width, opening, grasp.score, grasp.contacts,
-                       grasp.antipodality, grasp.q_grasp, grasp.q_pregrasp)
-    return PickPlacePlan(grasp_used, X_place, segments, held)
+    return PickPlacePlan(grasp, X_place, segments, held)
 
 
 # ---------------------------------------------------------------------------- timing

@@ -47,7 +47,7 @@ class GraspConfig:
     max_object_points: int = 1200  # random subset above this, for speed
     scene_voxel: float = 0.006  # m, scene cloud downsampling for the collision test
     normal_radius: float = 0.012  # m, PCA neighbourhood for normals
-    num_seeds: int = 80  # seed points sampled on the object
+    num_seeds: int = 120  # seed points sampled on the object
     # The seed's coordinate along the tool's z axis: 0.018 puts it 2 mm from the fingertips
     # (flat things on a table), -0.03 deep between the pads.
     seed_depths: tuple[float, ...] = (0.018, 0.008, -0.005, -0.02, -0.035)
@@ -76,7 +76,8 @@ class GraspConfig:
     # whole: parts such as a tray's two handles collide as one convex hull in simulation).
     hull_radius: float = 0.45
     hidden_max: float = 0.04  # m: the deepest hidden back assumed behind the seen front
-    hull_margin: float = 0.004  # m the gripper keeps off that hull
+    hull_margin: float = 0.004  # m the pads keep off that hull
+    palm_hull_margin: float = 0.002  # m the palm and wrist keep off it
     max_grasps: int = 4  # reachable grasps returned
     max_ik_attempts: int = 24  # candidates sent to IK at most
     weight_antipodal: float = 1.0
@@ -259,8 +260,14 @@ def reach_grasp(scene: PlanningScene, grasp: Grasp, q_seed: np.ndarray | None,
             scene.ignore_target(False)
             continue
         scene.ignore_target(False)
-        pre = translated(pose, -pregrasp_distance * pose.rotation().matrix()[:, 2])
-        q_pre = solve_ik(scene, pre, grasp.opening, scene.arm_q(q_grasp), IkConfig(), rng)
+        q_pre = None
+        # Near the edge of the workspace a shorter pre-grasp still works (the collision
+        # tests swept the full distance, so a shorter one is covered).
+        for distance in (pregrasp_distance, 0.6 * pregrasp_distance):
+            pre = translated(pose, -distance * pose.rotation().matrix()[:, 2])
+            q_pre = solve_ik(scene, pre, grasp.opening, scene.arm_q(q_grasp), IkConfig(), rng)
+            if not isinstance(q_pre, PlanningFailure):
+                break
         if isinstance(q_pre, PlanningFailure):
             continue
         cost = float(np.linalg.norm(scene.arm_q(q_pre) - scene.arm_q(q_grasp)))
@@ -337,7 +344,7 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
         ok &= c["antipodal"] >= cos_cone
         for b in np.flatnonzero(ok):
             rows.append((b, s, c["lo"][b], c["hi"][b], c["antipodal"][b],
-                         c["n_low"][b] + c["n_high"][b]))
+                         c["n_low"][b] + c["n_high"][b], c["lo_xz"][b], c["hi_xz"][b]))
     if not rows:
         return []
     b = np.array([r[0] for r in rows])
@@ -369,8 +376,9 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     grasps = []
     for k in order[: 2 * config.max_checked]:
         width = float(hi[k] - lo[k])
-        contacts = np.array([origin[b[k]] + lo[k] * Rb[k, :, 1],
-                             origin[b[k]] + hi[k] * Rb[k, :, 1]])
+        (x_lo, z_lo), (x_hi, z_hi) = rows[k][6], rows[k][7]
+        contacts = np.array([origin[b[k]] + Rb[k] @ [x_lo, lo[k], z_lo],
+                             origin[b[k]] + Rb[k] @ [x_hi, hi[k], z_hi]])
         grasps.append(Grasp(RigidTransform(RotationMatrix(Rb[k]), tcp[k]), width,
                             float(openings[k]), float(score[k]), contacts,
                             float(antipodal[k])))
@@ -446,8 +454,11 @@ def _contact_runs(slab: np.ndarray, local: np.ndarray, normal_y: np.ndarray,
     thin = width < config.thin_width
     shape_term = np.cos(np.arctan2(width, np.maximum(length, 1e-6)))
     antipodal = np.where(thin, np.maximum(antipodal, shape_term), antipodal)
+    first, last = starts[seed_run], ends[seed_run]  # the extreme points themselves
     return {"lo": lo, "hi": hi, "width": width, "n_low": n_low, "n_high": n_high,
-            "antipodal": antipodal, "measured": np.minimum(a_low, a_high)}
+            "antipodal": antipodal, "measured": np.minimum(a_low, a_high),
+            "lo_xz": np.column_stack([xv[first], zv[first]]),
+            "hi_xz": np.column_stack([xv[last], zv[last]])}
 
 
 def _outline_straightness(rows: np.ndarray, x: np.ndarray, y: np.ndarray, count: int,
@@ -620,7 +631,8 @@ def _outside_local_hull(grasp: Grasp, solid: np.ndarray, boxes: list,
     vertices, equations = hulls[key]
     R = grasp.pose.rotation().matrix()
     for name, centre, _rot, half in boxes:
-        if _box_meets_hull(centre, R, half, vertices, equations, config.hull_margin):
+        margin = config.hull_margin if name.startswith("finger") else config.palm_hull_margin
+        if _box_meets_hull(centre, R, half, vertices, equations, margin):
             return False
     return True
 

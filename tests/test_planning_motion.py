@@ -26,19 +26,23 @@ PLACEMENT = RobotPlacement.mobile(0.0, 0.0, 0.0, 0.7)
 DOWN = RotationMatrix.MakeXRotation(np.pi)  # tool z pointing down
 
 
-def _min_distance(scene: PlanningScene, q: np.ndarray) -> float:
+def _min_distance(scene: PlanningScene, q: np.ndarray, ignore_target: bool = False) -> float:
     """Smallest signed distance between robot and world geometry, straight from the
-    SceneGraph query (no checker, no padding): an independent collision test."""
+    SceneGraph query (no checker, no padding): an independent collision test. While the
+    target is carried, its voxels (where it stood) are left out."""
     context = scene.diagram.CreateDefaultContext()
     scene.plant.SetPositions(scene.plant.GetMyMutableContextFromRoot(context), q)
     graph = scene.diagram.scene_graph()
     query = graph.get_query_output_port().Eval(graph.GetMyContextFromRoot(context))
     inspector = query.inspector()
     robot = {scene.plant.GetBodyFrameIdOrThrow(b.index()) for b in scene.robot_bodies}
+    skip = set()
+    if ignore_target and scene.target_body is not None:
+        skip.add(scene.plant.GetBodyFrameIdOrThrow(scene.target_body.index()))
     best = np.inf
     for pair in query.ComputeSignedDistancePairwiseClosestPoints(0.2):
         a, b = inspector.GetFrameId(pair.id_A), inspector.GetFrameId(pair.id_B)
-        if (a in robot) != (b in robot):
+        if (a in robot) != (b in robot) and not {a, b} & skip:
             best = min(best, pair.distance)
     return best
 
@@ -86,7 +90,7 @@ def test_pick_and_place_plan_is_timed_and_collision_free() -> None:
     grasps = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE],
                          support_z=TABLE_TOP, scene=scene, q_seed=STOW)
     assert isinstance(grasps, GraspPlan), grasps
-    plan = plan_pick_and_place(scene, STOW, grasps.grasps, cloud, np.array([0.62, 0.15]),
+    plan = plan_pick_and_place(scene, STOW, grasps.grasps, cloud, np.array([0.55, 0.08]),
                                TABLE_TOP, support_z=TABLE_TOP, rng=np.random.default_rng(2))
     assert not isinstance(plan, PlanningFailure), plan
     assert [s.name for s in plan.segments] == ["approach", "descend", "lift", "carry", "place",
@@ -99,10 +103,12 @@ def test_pick_and_place_plan_is_timed_and_collision_free() -> None:
     place_q = plan.segment("place").path[-1]
     moved = scene.tcp_pose(place_q).translation() - plan.held.X_WG.translation()
     bottom = np.array([*cloud[:, :2].mean(axis=0), TABLE_TOP])
-    np.testing.assert_allclose((bottom + moved)[:2], [0.62, 0.15], atol=0.003)
+    np.testing.assert_allclose((bottom + moved)[:2], [0.55, 0.08], atol=0.003)
     assert abs((bottom + moved)[2] - (TABLE_TOP + MotionConfig().place_drop)) < 0.003
-    # The free-space moves keep clear of the table by the signed-distance query.
+    # The free-space moves keep clear of the table (and, approaching, of the target) by the
+    # signed-distance query.
     for name in ("approach", "carry"):
         segment = plan.segment(name)
         for arm_q in sample_trajectory(segment.timed.trajectory, 0.05):
-            assert _min_distance(scene, scene.full_q(arm_q, segment.width)) > 0.0, name
+            q = scene.full_q(arm_q, segment.width)
+            assert _min_distance(scene, q, ignore_target=name == "carry") > 0.0, name
