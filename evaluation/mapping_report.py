@@ -101,11 +101,8 @@ def _room_outline(ax, tour: MappingTour) -> None:
     sx, sy = scenario.room.size
     ax.plot([-sx / 2, sx / 2, sx / 2, -sx / 2, -sx / 2], [-sy / 2, -sy / 2, sy / 2, sy / 2, -sy / 2],
             color="0.3", lw=1.5)
-    from systems.layout import resolve_layout
-
-    layout = resolve_layout(scenario, "<scenario>")
     heights = tuple(scenario.mapping.obstacle_heights)
-    for fp in true_footprints(scenario, layout, heights)[4:]:
+    for fp in true_footprints(scenario, tour.layout, heights)[4:]:  # [4:]: not the walls
         c, s = math.cos(fp.yaw), math.sin(fp.yaw)
         corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * fp.half_size
         xy = corners @ np.array([[c, s], [-s, c]]) + fp.center

@@ -127,19 +127,19 @@ def mapper_config(m: SlamMapping) -> MapperConfig:
 
 
 def depth_noise_model(m: SlamMapping) -> DepthNoiseModel | None:
-    n = m.depth_noise
-    if not n.enabled:
-        return None
-    fields = {f.name for f in dataclasses.fields(DepthNoiseModel)}
-    return DepthNoiseModel(**{k: v for k, v in dataclasses.asdict(n).items() if k in fields})
+    return _shared_fields(DepthNoiseModel, m.depth_noise) if m.depth_noise.enabled else None
 
 
 def wheel_model(m: SlamMapping) -> WheelOdometryModel:
-    w = m.wheel_odometry
-    if not w.enabled:
+    if not m.wheel_odometry.enabled:
         return WheelOdometryModel(0.0, 0.0, 0.0, 0.0, 0.0)
-    fields = {f.name for f in dataclasses.fields(WheelOdometryModel)}
-    return WheelOdometryModel(**{k: v for k, v in dataclasses.asdict(w).items() if k in fields})
+    return _shared_fields(WheelOdometryModel, m.wheel_odometry)
+
+
+def _shared_fields(model_class, config):
+    """A perception model built from the scenario config fields it shares (same names)."""
+    names = {f.name for f in dataclasses.fields(model_class)}
+    return model_class(**{k: v for k, v in dataclasses.asdict(config).items() if k in names})
 
 
 # --------------------------------------------------------------------------- the system
@@ -302,6 +302,7 @@ class MappingTour:
     """Everything a mapping tour produced, for the report."""
 
     scenario: Scenario
+    layout: Layout
     system: MappingSystem
     truth: list[np.ndarray] = field(default_factory=list)  # true base pose per frame
     true_grid: OccupancyGrid | None = None  # cells any obstacle touches
@@ -320,30 +321,33 @@ class MappingTour:
 
 
 class _TourSink:
-    """Collects each capture's frames and steps the mapper once all mapped cameras are in."""
+    """Collects each capture's frames and steps the mapper once all mapped cameras are in,
+    with the plant's state at that instant (joint positions in, true base pose kept)."""
 
-    def __init__(self, tour: MappingTour, station_ref: list, simulator_ref: list):
-        self._tour = tour
-        self._station = station_ref
-        self._simulator = simulator_ref
+    def __init__(self) -> None:
+        self.station: Station | None = None
+        self.simulator: Simulator | None = None
+        self.system: MappingSystem | None = None
+        self.truth: list[np.ndarray] = []
+        self.collision_frames = 0
         self._pending: dict[str, CameraFrame] = {}
 
     def __call__(self, frame: CameraFrame) -> None:
-        system = self._tour.system
-        if frame.camera not in system.names:
+        station, system = self.station, self.system
+        if system is None or station is None or frame.camera not in system.names:
             return
         self._pending[frame.camera] = frame
         if len(self._pending) < len(system.names):
             return
         frames, self._pending = self._pending, {}
-        station: Station = self._station[0]
-        context = station.plant.GetMyContextFromRoot(self._simulator[0].get_context())
+        root = self.simulator.get_context()
+        context = station.plant.GetMyContextFromRoot(root)
         q = station.plant.GetPositions(context, station.robot.base)
         X_WB = station.plant.EvalBodyPoseInWorld(
             context, station.plant.GetBodyByName("base_link", station.robot.base))
-        self._tour.truth.append(from_transform(X_WB.GetAsMatrix4()))
-        if _robot_touches_world(station, self._simulator[0].get_context()):
-            self._tour.collision_frames += 1
+        self.truth.append(from_transform(X_WB.GetAsMatrix4()))
+        if _robot_touches_world(station, root):
+            self.collision_frames += 1
         system.step({n: f.depth for n, f in frames.items()},
                     {n: f.color[..., :3] for n, f in frames.items()}, q, frame.time)
 
@@ -371,21 +375,18 @@ def run_mapping_tour(scenario: Scenario, *, source: str = "<scenario>",
     robot = scenario.robot
     initial = np.array([robot.base_xy[0], robot.base_xy[1], math.radians(robot.base_yaw_deg)])
     started = time.perf_counter()
-    station_ref: list = []
-    simulator_ref: list = []
-    tour = MappingTour(scenario=scenario, system=None)  # type: ignore[arg-type]
-    sink = _TourSink(tour, station_ref, simulator_ref)
+    sink = _TourSink()
     station = build_station(scenario, layout, frame_sink=sink, cache_dir=cache_dir, source=source)
-    mounts = {n: CameraMount(station, n) for n in settings.cameras}
-    tour.true_grid = true_occupancy(scenario, layout, settings, "touch")
-    tour.true_grid_majority = true_occupancy(scenario, layout, settings, "majority")
-    tour.system = MappingSystem(settings, scenario.cameras, mounts, initial,
-                                seed=scenario.random_seed,
-                                occupancy_bounds=room_bounds(scenario, settings.occupancy_resolution))
+    system = MappingSystem(settings, scenario.cameras,
+                           {n: CameraMount(station, n) for n in settings.cameras}, initial,
+                           seed=scenario.random_seed,
+                           occupancy_bounds=room_bounds(scenario, settings.occupancy_resolution))
+    tour = MappingTour(scenario=scenario, layout=layout, system=system, truth=sink.truth,
+                       true_grid=true_occupancy(scenario, layout, settings, "touch"),
+                       true_grid_majority=true_occupancy(scenario, layout, settings, "majority"))
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
-    station_ref.append(station)
-    simulator_ref.append(simulator)
+    sink.station, sink.simulator, sink.system = station, simulator, system
     simulator.Initialize()
     tour.build_time_s = time.perf_counter() - started
     wall = time.perf_counter()
@@ -403,6 +404,7 @@ def run_mapping_tour(scenario: Scenario, *, source: str = "<scenario>",
     finally:
         tour.wall_time_s = time.perf_counter() - wall
         tour.sim_time_s = simulator.get_context().get_time()
+        tour.collision_frames = sink.collision_frames
         for name, recorder in station.recorders.items():
             tour.render_ms[name] = recorder.times.summary()
     return tour

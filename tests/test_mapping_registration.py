@@ -11,24 +11,23 @@ from perception.mapping.se2 import between, compose, from_transform, to_transfor
 
 
 def room_cloud(rng: np.random.Generator, spacing: float = 0.02) -> np.ndarray:
-    """Points on a 4 x 3 m room's floor and walls and on three boxes (world frame, z up)."""
-    def plane(origin, u, v, nu, nv):
-        a, b = np.meshgrid(np.arange(nu) * spacing, np.arange(nv) * spacing)
+    """Points on a 4 x 3 m room's floor and 1.2 m walls and on three boxes (world, z up)."""
+    def plane(origin, u, v, width, height):
+        a, b = np.meshgrid(np.arange(0.0, width, spacing), np.arange(0.0, height, spacing))
         return np.asarray(origin) + a.reshape(-1, 1) * u + b.reshape(-1, 1) * v
 
     ex, ey, ez = np.eye(3)
     parts = [
-        plane((-2, -1.5, 0), ex, ey, 200, 150),  # floor
-        plane((-2, -1.5, 0), ex, ez, 200, 60), plane((-2, 1.5, 0), ex, ez, 200, 60),
-        plane((-2, -1.5, 0), ey, ez, 150, 60), plane((2, -1.5, 0), ey, ez, 150, 60),
+        plane((-2, -1.5, 0), ex, ey, 4.0, 3.0),  # floor
+        plane((-2, -1.5, 0), ex, ez, 4.0, 1.2), plane((-2, 1.5, 0), ex, ez, 4.0, 1.2),
+        plane((-2, -1.5, 0), ey, ez, 3.0, 1.2), plane((2, -1.5, 0), ey, ez, 3.0, 1.2),
     ]
     for cx, cy, sx, sy, h in ((0.8, 0.5, 0.6, 0.4, 0.7), (-1.0, -0.6, 0.4, 0.8, 0.5),
                               (0.2, -0.9, 0.3, 0.3, 1.0)):
         x0, y0 = cx - sx / 2, cy - sy / 2
-        nx, ny, nz = int(sx / spacing), int(sy / spacing), int(h / spacing)
-        parts += [plane((x0, y0, 0), ex, ez, nx, nz), plane((x0, y0 + sy, 0), ex, ez, nx, nz),
-                  plane((x0, y0, 0), ey, ez, ny, nz), plane((x0 + sx, y0, 0), ey, ez, ny, nz),
-                  plane((x0, y0, h), ex, ey, nx, ny)]
+        parts += [plane((x0, y0, 0), ex, ez, sx, h), plane((x0, y0 + sy, 0), ex, ez, sx, h),
+                  plane((x0, y0, 0), ey, ez, sy, h), plane((x0 + sx, y0, 0), ey, ez, sy, h),
+                  plane((x0, y0, h), ex, ey, sx, sy)]
     cloud = np.concatenate(parts)
     return cloud + rng.normal(0.0, 0.002, cloud.shape)
 
@@ -55,18 +54,18 @@ def test_icp_recovers_a_known_transform() -> None:
 
 def test_kiss_icp_follows_a_known_path() -> None:
     rng = np.random.default_rng(1)
-    world = room_cloud(rng)
-    step = np.array([0.04, 0.0, math.radians(1.5)])  # 4 cm and 1.5 deg per scan
+    world = room_cloud(rng, spacing=0.04)
+    step = np.array([0.05, 0.0, math.radians(2.0)])  # 5 cm and 2 deg per scan
     wrong_prior = to_transform(step * np.array([0.7, 0.0, 0.6]))  # ICP must make up 30-40 %
+    scans = 25
     for prior in (None, wrong_prior):  # constant velocity, and a poor odometry prior
         odometry = KissOdometry(KissSettings(voxel_size=0.05))
         pose = np.array([-1.0, 0.0, 0.2])
-        for i in range(40):
+        for i in range(scans):
             estimate = odometry.register(scan_from(world, pose), None if i == 0 else prior)
-            if i < 39:
-                pose = compose(pose, step)
+            pose = compose(pose, step)
         truth = np.zeros(3)
-        for _ in range(39):
+        for _ in range(scans - 1):
             truth = compose(truth, step)
         error = between(truth, from_transform(estimate))
         assert math.hypot(error[0], error[1]) < 0.01, (prior is None, error)

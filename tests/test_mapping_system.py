@@ -3,6 +3,7 @@ diagram, and `afx map` maps a (short, or with -m slow the full) tour."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -75,8 +76,8 @@ def _image(kind, array: np.ndarray):
 
 def test_mapping_system_in_a_diagram_holds_a_still_pose(empty_room) -> None:
     scenario, station, frames, _ = empty_room
-    settings = slam_settings(scenario, str(TOUR))
-    settings.cameras = ["head", "rear"]  # the rear camera adds the view behind the robot
+    # The rear camera adds the view behind the robot.
+    settings = dataclasses.replace(slam_settings(scenario, str(TOUR)), cameras=["head", "rear"])
     initial = np.array([0.4, -0.3, math.radians(30)])
     mounts = {name: CameraMount(station, name) for name in settings.cameras}
     system = MappingSystem(settings, scenario.cameras, mounts, initial,
@@ -148,3 +149,13 @@ def test_afx_map_full_tour_meets_the_targets(tmp_path: Path) -> None:
     assert metrics["path_length_m"] > 20
     failed = {k: v for k, v in metrics["targets"].items() if not v["met"]}
     assert not failed, failed
+
+
+def test_scenario_sensor_settings_reach_the_models() -> None:
+    from perception.mapping import DepthNoiseModel, WheelOdometryModel
+    from systems.scenario import DepthNoise, WheelOdometryNoise
+
+    for config, model in ((DepthNoise, DepthNoiseModel), (WheelOdometryNoise, WheelOdometryModel)):
+        names = {f.name for f in dataclasses.fields(config)} - {"enabled"}
+        assert names == {f.name for f in dataclasses.fields(model)}
+        assert {n: getattr(config(), n) for n in names} == dataclasses.asdict(model())

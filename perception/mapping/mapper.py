@@ -8,8 +8,8 @@ and the KISS-ICP relative poses and by point-to-plane ICP against a submap of th
 keyframes, and to earlier keyframes near it by verified loop closures. The fused pose of a
 frame is its keyframe's optimised pose composed with the wheel motion since: over a
 keyframe's 20 cm the wheels are accurate to millimetres and never jump, which frame-to-map
-ICP on noisy depth can (measured per keyframe step on mapping_tour: wheel 3 mm median,
-KISS-ICP 8 mm, submap ICP 2 mm). The map (keyframe clouds at the optimised poses) and the
+ICP on noisy depth can (medians per keyframe step on mapping_tour: wheel 3.3 mm,
+KISS-ICP 5.9 mm, submap ICP 1.2 mm). The map (keyframe clouds at the optimised poses) and the
 occupancy grid are rebuilt from the graph when asked for.
 
 Floor points (below ``floor_height`` in the base frame) carry no information about the
