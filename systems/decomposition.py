@@ -14,7 +14,7 @@ from planning.decomposition import (
     DecompositionError, DecompositionResult, FurniturePiece, GoalLibraryError, LlmBackend,
     SceneSummary, ScriptedBackend, make_llm_backend, make_scripted_backend,
 )
-from planning.decomposition.llm_client import RESPONSE_FORMATS
+from perception.llm_client import RESPONSE_FORMATS
 from systems.errors import ScenarioError
 from systems.layout import Layout
 from systems.run_directory import RunDirectory

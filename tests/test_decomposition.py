@@ -27,7 +27,7 @@ from planning.decomposition import (
 from planning.decomposition.llm import (
     LlmBackend, build_messages, copies_example, parse_answer, subtask_schema,
 )
-from planning.decomposition.llm_client import ChatClient
+from perception.llm_client import ChatClient
 from planning.decomposition.scripted import DEFAULT_MIN_SIMILARITY
 from systems import ScenarioError, load_scenario
 from systems.decomposition import build_decomposer, decompose_task, scene_summary

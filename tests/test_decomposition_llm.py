@@ -17,7 +17,7 @@ from planning.decomposition import (
     subtask_form_problem,
 )
 from planning.decomposition.llm import build_messages, parse_answer, subtask_schema
-from planning.decomposition.llm_client import ChatClient
+from perception.llm_client import ChatClient
 from planning.decomposition.local_server import LocalLlamaServer, llama_server_available
 from systems.decomposition import knowledge_base_tasks
 

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import json
 import random
-import urllib.error
-import urllib.request
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -25,6 +23,7 @@ from perception.knowledge.categories import EXPECTED_CATEGORIES
 from perception.knowledge.model import PRONOUN, KnowledgeBase, normalize_task
 from perception.knowledge.store import build_document, task_entry
 from perception.knowledge.validate import MAX_CATEGORIES, check_categories, check_task_text
+from perception.llm_client import ChatClient, LlmRequestError
 
 ResponseFormat = Literal["json_object", "json_schema"]
 
@@ -120,16 +119,6 @@ class LlmEndpoint:
     def url(self) -> str:
         return self.base_url.rstrip("/") + "/chat/completions"
 
-    def scrub(self, text: str) -> str:
-        """``text`` with the API key, should it appear, masked."""
-        return text.replace(self.api_key, "***") if self.api_key else text
-
-
-def _response_format(endpoint: LlmEndpoint, name: str, schema: dict[str, Any]) -> dict[str, Any]:
-    if endpoint.response_format == "json_schema":
-        return {"type": "json_schema", "json_schema": {"name": name, "schema": schema}}
-    return {"type": "json_object", "schema": schema}
-
 
 def _parse_json_text(content: str) -> Any:
     text = content.strip()
@@ -141,31 +130,15 @@ def _parse_json_text(content: str) -> Any:
 def chat_json(endpoint: LlmEndpoint, system: str, user: str, *, name: str, schema: dict[str, Any],
               temperature: float) -> Any:
     """One chat completion constrained to ``schema``; returns the parsed JSON of the answer."""
-    body = {
-        "model": endpoint.model,
-        "messages": [{"role": "system", "content": system}, {"role": "user", "content": user}],
-        "temperature": temperature,
-        "max_tokens": endpoint.max_tokens,
-        "response_format": _response_format(endpoint, name, schema),
-    }
-    headers = {"Content-Type": "application/json", "Accept": "application/json"}
-    if endpoint.api_key:
-        headers["Authorization"] = f"Bearer {endpoint.api_key}"
-    request = urllib.request.Request(endpoint.url, data=json.dumps(body).encode(), headers=headers, method="POST")
+    client = ChatClient(endpoint.base_url, endpoint.model, endpoint.api_key or "",
+                        endpoint.timeout_s, endpoint.response_format)
+    messages = [{"role": "system", "content": system}, {"role": "user", "content": user}]
     try:
-        with urllib.request.urlopen(request, timeout=endpoint.timeout_s) as response:
-            raw = response.read()
-    except urllib.error.HTTPError as error:
-        detail = error.read(300).decode("utf-8", "replace")
-        raise LlmError(endpoint.scrub(f"{endpoint.url} answered HTTP {error.code}: {' '.join(detail.split())}")) from None
-    except (urllib.error.URLError, TimeoutError, OSError) as error:
-        reason = getattr(error, "reason", error)
-        raise LlmError(endpoint.scrub(f"cannot reach {endpoint.url}: {reason}")) from None
-    try:
-        content = json.loads(raw)["choices"][0]["message"]["content"]
-    except (ValueError, KeyError, IndexError, TypeError):
-        raise LlmError(f"{endpoint.url} did not answer in the chat-completions format") from None
-    if not isinstance(content, str):
+        content = client.chat(messages, schema=schema, schema_name=name, temperature=temperature,
+                              max_tokens=endpoint.max_tokens).content
+    except LlmRequestError as error:
+        raise LlmError(str(error)) from None
+    if not content:
         raise LlmError(f"{endpoint.url} answered without message content")
     try:
         return _parse_json_text(content)

@@ -10,7 +10,7 @@ from planning.decomposition.goal_library import (
     Goal, GoalLibrary, GoalLibraryError, check_against_knowledge_base, load_goal_library,
 )
 from planning.decomposition.llm import LlmBackend
-from planning.decomposition.llm_client import ChatClient, LlmRequestError
+from perception.llm_client import ChatClient, LlmRequestError
 from planning.decomposition.scripted import ScriptedBackend
 from planning.decomposition.subtask import (
     Decomposer, DecompositionError, DecompositionResult, FurniturePiece, GoalNotMatched,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from planning.decomposition.goal_library import load_goal_library
 from planning.decomposition.llm import LlmBackend
-from planning.decomposition.llm_client import ChatClient
+from perception.llm_client import ChatClient
 from planning.decomposition.matcher import EncodeFn
 from planning.decomposition.scripted import DEFAULT_MIN_SIMILARITY, ScriptedBackend
 

@@ -15,7 +15,7 @@ import time
 from collections.abc import Collection
 
 from planning.decomposition.goal_library import Goal
-from planning.decomposition.llm_client import ChatClient, LlmRequestError
+from perception.llm_client import ChatClient, LlmRequestError
 from planning.decomposition.matcher import normalise_goal_text
 from planning.decomposition.scripted import ScriptedBackend
 from planning.decomposition.subtask import (
@@ -178,7 +178,8 @@ class LlmBackend:
             attempts += 1
             sent = time.perf_counter()
             try:
-                reply = self.client.chat(messages, schema=schema, max_tokens=self.max_tokens,
+                reply = self.client.chat(messages, schema=schema, schema_name="decomposition",
+                                         strict=True, max_tokens=self.max_tokens,
                                          temperature=0.0 if attempt == 0 else 0.7,
                                          seed=attempt)
             except LlmRequestError as error:

@@ -1,7 +1,9 @@
 """A minimal client of OpenAI-compatible ``/chat/completions`` endpoints, on the standard library.
 
 One request, one timeout, one error type whose message is safe to log: it never contains
-the API key, request headers or more than a short excerpt of what the server said.
+the API key, request headers or more than a short excerpt of what the server said. Shared by
+the knowledge-base producer (perception.knowledge) and the LLM decomposer
+(planning.decomposition).
 """
 
 from __future__ import annotations
@@ -56,22 +58,25 @@ class ChatClient:
         self.timeout_s = timeout_s
         self.response_format = response_format
 
-    def _format(self, schema: dict) -> dict | None:
+    def _format(self, schema: dict, name: str, strict: bool) -> dict | None:
         if self.response_format == "json_object":
             return {"type": "json_object", "schema": schema}
         if self.response_format == "json_schema":
-            return {"type": "json_schema",
-                    "json_schema": {"name": "decomposition", "schema": schema, "strict": True}}
+            spec = {"name": name, "schema": schema}
+            if strict:
+                spec["strict"] = True
+            return {"type": "json_schema", "json_schema": spec}
         return None
 
     def chat(self, messages: list[dict], *, schema: dict | None = None,
-             temperature: float = 0.0, max_tokens: int = 400, seed: int | None = None) -> ChatReply:
+             schema_name: str = "answer", strict: bool = False, temperature: float = 0.0,
+             max_tokens: int = 400, seed: int | None = None) -> ChatReply:
         body: dict = {"messages": messages, "temperature": temperature, "max_tokens": max_tokens}
         if self.model:
             body["model"] = self.model
         if seed is not None:
             body["seed"] = seed
-        if schema is not None and (fmt := self._format(schema)) is not None:
+        if schema is not None and (fmt := self._format(schema, schema_name, strict)) is not None:
             body["response_format"] = fmt
         headers = {"Content-Type": "application/json", "Accept": "application/json"}
         if self._api_key:
@@ -85,7 +90,7 @@ class ChatClient:
         except urllib.error.HTTPError as error:
             detail = error.read().decode("utf-8", "replace") if error.fp else ""
             raise LlmRequestError(
-                f"HTTP {error.code} from {self.url}: {_redact(detail, self._api_key)}") from None
+                f"{self.url} answered HTTP {error.code}: {_redact(detail, self._api_key)}") from None
         except (TimeoutError, socket.timeout):
             raise LlmRequestError(f"no answer from {self.url} within {self.timeout_s:g} s") from None
         except urllib.error.URLError as error:
