@@ -186,9 +186,21 @@ def connect_recorder(builder: DiagramBuilder, sensor: RgbdSensor | RgbdSensorAsy
     builder.Connect(sensor.label_image_output_port(), recorder.get_input_port(2))
 
 
-def camera_intrinsics(config: CameraConfig) -> CameraIntrinsics:
-    """The depth camera's intrinsics as plain numbers for perception code."""
+def reported_intrinsics(config: CameraConfig) -> CameraIntrinsics:
+    """The depth camera's intrinsics exactly as Drake's CameraInfo reports them."""
     _, depth_camera = config.MakeCameras()
     info = depth_camera.core().intrinsics()
     return CameraIntrinsics(info.width(), info.height(), info.focal_x(), info.focal_y(),
                             info.center_x(), info.center_y())
+
+
+def camera_intrinsics(config: CameraConfig) -> CameraIntrinsics:
+    """Intrinsics that deproject the rendered depth exactly, for perception code.
+
+    Measured against ray-cast depth of a walled room: RenderEngineVtk (drake 1.51) renders
+    as if the principal point were half a pixel up and left of the one CameraInfo reports
+    (``center_x() - 0.5``, ``center_y() - 0.5``); with the reported one a wall 4 m away lands
+    9 mm off and a level floor tilts by 0.13 deg (tests/test_mapping_system.py).
+    """
+    k = reported_intrinsics(config)
+    return CameraIntrinsics(k.width, k.height, k.fx, k.fy, k.cx - 0.5, k.cy - 0.5)

@@ -43,7 +43,7 @@ from perception.mapping import (
 )
 from perception.mapping.odometry import KissSettings
 from perception.mapping.se2 import from_transform
-from perception.pointcloud import CameraIntrinsics, PointCloud
+from perception.pointcloud import PointCloud
 from systems.cameras import CameraFrame, camera_intrinsics
 from systems.errors import ScenarioError
 from systems.layout import Layout, object_spec, resolve_layout
@@ -53,19 +53,6 @@ from systems.station import Station, build_station
 ROBOT_FRAME_PREFIX = "afx_base::"
 ProgressCallback = Callable[[float, float], None]
 PROGRESS_CHUNK_S = 0.5
-
-
-def rendered_intrinsics(config: CameraConfig) -> CameraIntrinsics:
-    """Intrinsics that deproject Drake's rendered depth exactly.
-
-    Measured against ray-cast depth of a walled room: RenderEngineVtk (drake 1.51) renders
-    as if the principal point were half a pixel up and left of the one the camera reports
-    (``center_x() - 0.5``, ``center_y() - 0.5``); with the reported one, a wall 4 m away
-    lands 9 mm off and a level floor tilts by 0.13 deg. tests/test_mapping_system.py
-    checks this against a render.
-    """
-    k = camera_intrinsics(config)
-    return CameraIntrinsics(k.width, k.height, k.fx, k.fy, k.cx - 0.5, k.cy - 0.5)
 
 
 # --------------------------------------------------------------------------- configuration
@@ -183,7 +170,7 @@ class MappingSystem(LeafSystem):
         super().__init__()
         self.settings = settings
         self.names = list(settings.cameras)
-        self.intrinsics = {n: rendered_intrinsics(cameras[n]) for n in self.names}
+        self.intrinsics = {n: camera_intrinsics(cameras[n]) for n in self.names}
         self._mounts = mounts
         self.mapper = SceneMapper(mapper_config(settings), initial_pose)
         self._noise = depth_noise_model(settings)

@@ -22,9 +22,9 @@ from typer.testing import CliRunner
 from afx.main import app
 from perception.pointcloud import depth_to_cloud, transform_points
 from systems import load_scenario
-from systems.cameras import CameraFrame, camera_intrinsics
+from systems.cameras import CameraFrame, camera_intrinsics, reported_intrinsics
 from systems.layout import resolve_layout
-from systems.mapping import CameraMount, MappingSystem, rendered_intrinsics, slam_settings
+from systems.mapping import CameraMount, MappingSystem, slam_settings
 from systems.station import build_station
 from tests.conftest import REPO
 
@@ -56,8 +56,8 @@ def test_rendered_intrinsics_deproject_the_room_exactly(empty_room) -> None:
     scenario, _, frames, X_WC = empty_room
     frame = frames["head"]
     errors = {}
-    for name, intrinsics in (("rendered", rendered_intrinsics(scenario.cameras["head"])),
-                             ("reported", camera_intrinsics(scenario.cameras["head"]))):
+    for name, intrinsics in (("rendered", camera_intrinsics(scenario.cameras["head"])),
+                             ("reported", reported_intrinsics(scenario.cameras["head"]))):
         points = transform_points(X_WC, depth_to_cloud(frame.depth, intrinsics,
                                                        max_range=8.0).points)
         floor = np.abs(points[:, 2]) < 0.05
