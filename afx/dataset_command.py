@@ -10,18 +10,13 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from afx.console import fail
 from evaluation.dataset_plots import plot_dataset_stats, write_task_overlays
 from systems import ScenarioError
 from systems.dataset_generation import generate_dataset, load_dataset_config
 
 app = typer.Typer(help="Generate and inspect the simulated affordance dataset (SimAff, COCO format).",
                   no_args_is_help=True)
-EXIT_BAD_INPUT = 2
-
-
-def _fail(message: str) -> None:
-    Console(stderr=True).print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
-    raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def _knowledge_base(path: str):
@@ -30,7 +25,7 @@ def _knowledge_base(path: str):
     try:
         return load_knowledge_base(Path(path) if path else None)
     except KnowledgeBaseError as error:
-        _fail(str(error))
+        fail(str(error))
 
 
 @app.command("generate")
@@ -45,10 +40,10 @@ def generate(
     try:
         loaded = load_dataset_config(config, overrides)
     except ScenarioError as error:
-        _fail(str(error))
+        fail(str(error))
     if num_images is not None:
         if num_images <= 0:
-            _fail("--num-images: must be > 0")
+            fail("--num-images: must be > 0")
         loaded.num_images = num_images
     kb = _knowledge_base(loaded.knowledge_base)
     console = Console(stderr=True, quiet=quiet)
@@ -58,7 +53,7 @@ def generate(
         try:
             files = generate_dataset(out, loaded, kb, progress=lambda n: progress.advance(task, n))
         except ScenarioError as error:
-            _fail(str(error))
+            fail(str(error))
     console.print(f"{loaded.num_images} images, {len(files)} annotation files in {out}")
 
 
@@ -71,7 +66,7 @@ def stats(
     from perception.datasets.simaff import dataset_stats
 
     if not (directory / "dataset.json").is_file():
-        _fail(f"{directory}: not a dataset directory (no dataset.json)")
+        fail(f"{directory}: not a dataset directory (no dataset.json)")
     counts = dataset_stats(directory)
     meta = json.loads((directory / "dataset.json").read_text())
     counts["task_splits"] = {}
@@ -110,9 +105,9 @@ def show(
 ) -> None:
     """Overlay PNGs of a task's images: serving objects green with their rank, others red."""
     if not (directory / "dataset.json").is_file():
-        _fail(f"{directory}: not a dataset directory (no dataset.json)")
+        fail(f"{directory}: not a dataset directory (no dataset.json)")
     try:
         written = write_task_overlays(directory, task, split=split, limit=limit, out=out)
     except KeyError as error:
-        _fail(str(error.args[0]))
+        fail(str(error.args[0]))
     typer.echo("\n".join(str(p) for p in written))

@@ -9,23 +9,17 @@ from pathlib import Path
 
 import typer
 
+from afx.console import fail
 from planning.decomposition import DecompositionResult, SceneSummary
 from planning.decomposition.local_server import LocalLlamaServer, LocalServerError
 from systems import ScenarioError, load_scenario
 from systems.decomposition import build_decomposer, scene_summary
 from systems.scenario import LlmDecomposer, ScriptedDecomposer
 
-EXIT_BAD_INPUT = 2
-
 
 class Backend(str, Enum):
     scripted = "scripted"
     llm = "llm"
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {' '.join(message.split())}", err=True)
-    raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def _print_result(result: DecompositionResult) -> None:
@@ -97,19 +91,19 @@ def decompose(
         config = _apply_options(config, Backend.llm if local_server else backend,
                                 base_url, model, api_key_env, min_similarity)
     except ScenarioError as error:
-        _fail(str(error))
+        fail(str(error))
     with ExitStack() as stack:
         if local_server:
             try:
                 config.base_url = stack.enter_context(LocalLlamaServer()).base_url
             except LocalServerError as error:
-                _fail(str(error))
+                fail(str(error))
         try:
             result = build_decomposer(config, source).decompose_detailed(goal, summary)
         except ValueError as error:  # ScenarioError, DecompositionError, GoalNotMatched
-            _fail(str(error))
+            fail(str(error))
     if not result.subtasks:
-        _fail(f"{result.error} (LLM: {result.fallback_reason})")
+        fail(f"{result.error} (LLM: {result.fallback_reason})")
     if as_json:
         typer.echo(json.dumps(result.to_json(), sort_keys=True))
     else:

@@ -10,21 +10,14 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from afx.console import EXIT_BAD_INPUT, EXIT_RUN_FAILED, fail, print_error
 from perception.knowledge import DEFAULT_PATH, KnowledgeBaseError, validate_file
 from perception.knowledge.producer import LlmEndpoint, produce
 from perception.knowledge.stats import knowledge_base_stats
 from perception.knowledge.store import resplit, write_document
 
-EXIT_BAD_INPUT = 2
-EXIT_FAILED = 1
-
 app = typer.Typer(help="The affordance knowledge base (assets/knowledge/tasks.yaml).", no_args_is_help=True)
 _err = Console(stderr=True)
-
-
-def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
-    _err.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
-    return typer.Exit(code)
 
 
 def _load(path: Path | None):
@@ -32,7 +25,7 @@ def _load(path: Path | None):
     kb, issues = validate_file(path)
     if issues:
         for issue in issues:
-            _err.print(f"[bold red]error:[/] {escape(issue.format(str(path)))}", highlight=False, soft_wrap=True)
+            print_error(issue.format(str(path)))
         raise typer.Exit(EXIT_BAD_INPUT)
     return kb
 
@@ -78,7 +71,7 @@ def split(
     try:
         new = write_document(resplit(kb, seed), target)
     except KnowledgeBaseError as error:
-        raise _fail(str(error)) from None
+        fail(str(error))
     moved = sum(1 for a, b in zip(kb.all_tasks, new.all_tasks) if a.split != b.split)
     print(f"{target}: {len(new.tasks('unseen'))} of {len(new)} tasks unseen ({moved} changed), "
           f"held out: {', '.join(new.held_out_categories)}")
@@ -102,21 +95,21 @@ def produce_command(
 ) -> None:
     """Ask an LLM for new tasks, inspect them with a second prompt, validate, merge and write."""
     if not base_url or not model:
-        raise _fail("no LLM endpoint configured: pass --base-url URL and --model NAME "
+        fail("no LLM endpoint configured: pass --base-url URL and --model NAME "
                     "(or set AFX_LLM_BASE_URL and AFX_LLM_MODEL)")
     api_key = None
     if api_key_env:
         api_key = os.environ.get(api_key_env)
         if not api_key:
-            raise _fail(f"--api-key-env names {api_key_env}, which is not set in the environment")
+            fail(f"--api-key-env names {api_key_env}, which is not set in the environment")
     if out.exists() and out.is_dir():
-        raise _fail(f"{out}: --out is a directory, not a file")
+        fail(f"{out}: --out is a directory, not a file")
     kb = _load(base)
     try:
         endpoint = LlmEndpoint(base_url, model, api_key=api_key, timeout_s=timeout_s,
                                response_format=response_format)
     except ValueError as error:
-        raise _fail(str(error)) from None
+        fail(str(error))
 
     result = produce(endpoint, kb, n, max_rounds=max_rounds, batch=batch, seed=seed)
     for message in result.errors:
@@ -125,11 +118,11 @@ def produce_command(
         line = f"{d.stage:<9} {d.task!r} {list(d.categories)}" + (f": {d.reason}" if d.reason else "")
         _err.print(escape(line), highlight=False, soft_wrap=True)
     if result.document is None:
-        raise _fail(f"no proposal was accepted in {result.rounds} rounds; {out} not written", EXIT_FAILED)
+        fail(f"no proposal was accepted in {result.rounds} rounds; {out} not written", EXIT_RUN_FAILED)
     try:
         merged = write_document(result.document, out)
     except KnowledgeBaseError as error:
-        raise _fail(f"the merged knowledge base does not validate: {error}", EXIT_FAILED) from None
+        fail(f"the merged knowledge base does not validate: {error}", EXIT_RUN_FAILED)
     print(f"{out}: accepted {len(result.accepted)} new tasks of {len(result.decisions)} proposals in "
           f"{result.rounds} rounds; {len(merged)} tasks, {len(result.resplit_tasks)} existing tasks changed split")
 

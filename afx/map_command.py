@@ -8,13 +8,11 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+from afx.console import EXIT_RUN_FAILED, fail
 from evaluation.mapping_report import write_mapping_run
 from systems import ScenarioError, load_scenario
 from systems.layout import resolve_layout
 from systems.mapping import run_mapping_tour, slam_settings
-
-EXIT_BAD_INPUT = 2
-EXIT_RUN_FAILED = 1
 
 
 def map_scenario(
@@ -34,14 +32,12 @@ def map_scenario(
     graph; occupancy IoU; throughput), map.ply, occupancy.png and plots under images/.
     """
     console = Console(stderr=True, quiet=quiet)
-    err = Console(stderr=True)
     try:
         loaded = load_scenario(scenario, scenario_text=scenario_text)
         slam_settings(loaded, str(scenario))
         layout = resolve_layout(loaded, str(scenario))
     except ScenarioError as error:
-        err.print(f"[bold red]error:[/] {error}", highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        fail(str(error))
     console.print(f"[bold]{scenario}[/]: mapping a {loaded.simulation_duration:g} s tour -> {out}")
     with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
                   TextColumn("{task.completed:.1f}/{task.total:.1f} s sim"),
@@ -51,13 +47,11 @@ def map_scenario(
             tour = run_mapping_tour(loaded, source=str(scenario), layout=layout, cache_dir=cache_dir,
                                     progress=lambda t, total: progress.update(task, completed=t))
         except ScenarioError as error:
-            err.print(f"[bold red]error:[/] {error}", highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_BAD_INPUT) from None
+            fail(str(error))
     metrics = write_mapping_run(out, tour, str(scenario))
     if tour.status != "ok":
-        err.print(f"[bold red]error:[/] mapping failed after {tour.sim_time_s:.2f} s: {tour.error} "
-                  f"(partial results in {out})", highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_RUN_FAILED)
+        fail(f"mapping failed after {tour.sim_time_s:.2f} s: {tour.error} "
+             f"(partial results in {out})", EXIT_RUN_FAILED)
     ate = metrics.get("ate_rmse_m", {})
     drift = metrics.get("drift_percent", {})
     console.print(

@@ -9,13 +9,11 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+from afx.console import EXIT_RUN_FAILED, fail
 from evaluation import write_run_report
 from systems import ScenarioError, load_scenario
 from systems.episode import run_episode
 from systems.layout import resolve_layout
-
-EXIT_BAD_INPUT = 2
-EXIT_RUN_FAILED = 1
 
 
 def run(
@@ -34,13 +32,11 @@ def run(
 ) -> None:
     """Simulate a scenario headless and write its run directory and report.html."""
     console = Console(stderr=True, quiet=quiet)
-    err = Console(stderr=True)
     try:
         loaded = load_scenario(scenario, scenario_text=scenario_text, scenario_name=scenario_name)
         layout = resolve_layout(loaded, str(scenario))
     except ScenarioError as error:
-        err.print(f"[bold red]error:[/] {error}", highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        fail(str(error))
 
     console.print(f"[bold]{scenario}[/]: {len(layout.objects)} objects, "
                   f"{len(layout.furniture)} furniture pieces, "
@@ -55,9 +51,8 @@ def run(
         )
     report = write_run_report(out)
     if result.status != "ok":
-        err.print(f"[bold red]error:[/] run failed after {result.sim_time_s:.2f} s: "
-                  f"{result.error} (partial results in {out})", highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_RUN_FAILED)
+        fail(f"run failed after {result.sim_time_s:.2f} s: {result.error} "
+             f"(partial results in {out})", EXIT_RUN_FAILED)
     console.print(
         f"done: {result.sim_time_s:.2f} s simulated in {result.wall_time_s:.2f} s "
         f"(real-time factor {result.real_time_factor:.2f}), {result.frames} frames; "
