@@ -15,11 +15,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JointActuatorIndex, ModelInstanceIndex, PdControllerGains
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
 BASE_URDF = ASSETS / "robot" / "afx_base.urdf"
@@ -119,7 +120,8 @@ class GravityCompensation(LeafSystem):
     """Feed-forward torques that cancel gravity on the robot's actuated joints.
 
     One output port per robot instance, sized and ordered like that instance's actuation
-    input port. It evaluates the plant's model on its own scratch context.
+    input port. It evaluates the plant's model on its own scratch context, once per state:
+    the ports slice one cached vector.
     """
 
     def __init__(self, plant: MultibodyPlant, handles: RobotHandles):
@@ -128,19 +130,26 @@ class GravityCompensation(LeafSystem):
         self._scratch = plant.CreateDefaultContext()
         self._selection = plant.MakeActuationMatrix().T  # nu x nv, 0/1 entries
         self._state = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        state_ticket = {self.input_port_ticket(self._state.get_index())}
+        self._torques = self.DeclareCacheEntry(
+            "gravity_compensation",
+            ValueProducer(allocate=AbstractValue.Make(np.zeros(plant.num_actuators())).Clone,
+                          calc=self._calc_all),
+            prerequisites_of_calc=state_ticket,
+        )
         for instance in handles.instances:
             indices = [int(i) for i in plant.GetJointActuatorIndices(instance)]
             self.DeclareVectorOutputPort(
                 f"{plant.GetModelInstanceName(instance)}_actuation", len(indices),
-                lambda context, output, indices=indices: self._calc(context, output, indices),
-                prerequisites_of_calc={self.input_port_ticket(self._state.get_index())},
+                lambda context, output, indices=indices: output.SetFromVector(
+                    self._torques.Eval(context)[indices]),
+                prerequisites_of_calc={self._torques.ticket()},
             )
 
-    def _calc(self, context: Context, output: BasicVector, indices: list[int]) -> None:
-        x = self._state.Eval(context)
-        self._plant.SetPositionsAndVelocities(self._scratch, x)
+    def _calc_all(self, context: Context, value: AbstractValue) -> None:
+        self._plant.SetPositionsAndVelocities(self._scratch, self._state.Eval(context))
         tau_g = self._plant.CalcGravityGeneralizedForces(self._scratch)
-        output.SetFromVector(-(self._selection @ tau_g)[indices])
+        value.set_value(-(self._selection @ tau_g))
 
 
 def mount_transform(xy: list[float], yaw_deg: float, height: float) -> RigidTransform:
