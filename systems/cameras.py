@@ -186,6 +186,16 @@ def connect_recorder(builder: DiagramBuilder, sensor: RgbdSensor | RgbdSensorAsy
     builder.Connect(sensor.label_image_output_port(), recorder.get_input_port(2))
 
 
+def export_camera_ports(builder: DiagramBuilder, name: str,
+                        sensor: RgbdSensor | RgbdSensorAsync) -> None:
+    """Expose a camera's images on the station diagram, named as Drake's hardware station does
+    (``head.rgb_image``, ``head.depth_image``, ``head.label_image``), so systems added around
+    the built station (perception, the executor) can read them."""
+    builder.ExportOutput(sensor.color_image_output_port(), f"{name}.rgb_image")
+    builder.ExportOutput(sensor.depth_image_32F_output_port(), f"{name}.depth_image")
+    builder.ExportOutput(sensor.label_image_output_port(), f"{name}.label_image")
+
+
 def reported_intrinsics(config: CameraConfig) -> CameraIntrinsics:
     """The depth camera's intrinsics exactly as Drake's CameraInfo reports them."""
     _, depth_camera = config.MakeCameras()

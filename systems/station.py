@@ -28,6 +28,7 @@ from systems.cameras import (
     add_camera,
     add_renderers,
     connect_recorder,
+    export_camera_ports,
     resolve_frame,
 )
 from systems.errors import ScenarioError
@@ -234,6 +235,7 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
             sensor = add_camera(builder, plant, scene_graph, name, config)
         except RuntimeError as error:
             raise ScenarioError(source, f"cameras.{name}.X_PB.base_frame", str(error)) from None
+        export_camera_ports(builder, name, sensor)
         if frame_sink is not None:
             recorder = builder.AddNamedSystem(f"recorder_{name}",
                                               FrameRecorder(name, config, frame_sink))
