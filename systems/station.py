@@ -19,9 +19,9 @@ from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Multibod
 from pydrake.multibody.tree import ModelInstanceIndex, SpatialInertia
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.sensors import CameraConfig
-from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from systems.commands import RobotCommandSource
 from systems.cameras import (
     FrameRecorder,
     FrameSink,
@@ -68,6 +68,8 @@ class Station:
     labels: dict[int, LabelInfo]
     object_instances: dict[str, ModelInstanceIndex]
     recorders: dict[str, FrameRecorder] = field(default_factory=dict)
+    # The settable joint commands (knot playback by default; the executor replaces them).
+    commands: RobotCommandSource | None = None
 
     camera_configs: dict[str, CameraConfig] = field(default_factory=dict)
 
@@ -157,26 +159,41 @@ def _apply_knot(state: dict, knot: JointKnot) -> None:
         state["gripper"] = knot.gripper_width
 
 
-def commanded_trajectories(scenario: Scenario, handles: RobotHandles) -> dict[
-    ModelInstanceIndex, PiecewisePolynomial
-]:
-    """Joint-position trajectories per robot instance from the scenario's motion knots."""
+def knot_trajectories(scenario: Scenario, handles: RobotHandles) -> dict[str, PiecewisePolynomial]:
+    """Trajectories per command group (systems.commands.GROUPS) from the scenario's knots."""
     times, rows = _knot_rows(scenario)
+    values = {
+        "base": [list(row["base"]) for row in rows],
+        "head": [[row["head"]] for row in rows],
+        "arm": [list(row["arm"]) for row in rows],
+        "gripper": [[row["gripper"]] for row in rows],
+    }
+    if handles.base is None:
+        values = {k: values[k] for k in ("arm", "gripper")}
     result = {}
-    for instance in handles.instances:
-        samples = np.column_stack([
-            command_vector(handles, instance, row["base"], row["head"], row["arm"],
-                           row["gripper"])
-            for row in rows
-        ])
+    for group, samples in values.items():
+        samples = np.array(samples, dtype=float).T
         if len(times) == 1:
-            result[instance] = PiecewisePolynomial(samples[:, 0])
+            result[group] = PiecewisePolynomial(samples[:, :1])
         elif len(times) == 2:
-            result[instance] = PiecewisePolynomial.FirstOrderHold(times, samples)
+            result[group] = PiecewisePolynomial.FirstOrderHold(times, samples)
         else:
-            result[instance] = PiecewisePolynomial.CubicShapePreserving(
+            result[group] = PiecewisePolynomial.CubicShapePreserving(
                 times, samples, zero_end_point_derivatives=True
             )
+    return result
+
+
+def _initial_positions(handles: RobotHandles, groups: dict[str, PiecewisePolynomial]
+                       ) -> dict[ModelInstanceIndex, np.ndarray]:
+    at = {name: trajectory.value(trajectory.start_time()).ravel()
+          for name, trajectory in groups.items()}
+    result = {}
+    for instance in handles.instances:
+        base = tuple(at["base"]) if instance == handles.base else None
+        head = float(at["head"][0]) if instance == handles.base else 0.0
+        result[instance] = command_vector(handles, instance, base, head, list(at["arm"]),
+                                          float(at["gripper"][0]))
     return result
 
 
@@ -216,16 +233,13 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
                                               placed.variant)
     plant.Finalize()
 
-    trajectories = commanded_trajectories(scenario, handles)
-    set_default_positions(plant, handles, {i: t.value(0.0).ravel() for i, t in trajectories.items()})
+    groups = knot_trajectories(scenario, handles)
+    set_default_positions(plant, handles, _initial_positions(handles, groups))
     gravity = builder.AddNamedSystem("gravity_compensation", GravityCompensation(plant, handles))
     builder.Connect(plant.get_state_output_port(), gravity.get_input_port())
+    commands = builder.AddNamedSystem("robot_commands", RobotCommandSource(handles, groups))
     for k, instance in enumerate(handles.instances):
-        name = plant.GetModelInstanceName(instance)
-        source = builder.AddNamedSystem(
-            f"{name}_command", TrajectorySource(trajectories[instance], output_derivative_order=1)
-        )
-        builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(instance))
+        builder.Connect(commands.ports[instance], plant.get_desired_state_input_port(instance))
         builder.Connect(gravity.get_output_port(k), plant.get_actuation_input_port(instance))
 
     recorders: dict[str, FrameRecorder] = {}
@@ -244,4 +258,5 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
     diagram = builder.Build()
     return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, robot=handles,
                    layout=layout, labels=labels, object_instances=object_instances,
-                   recorders=recorders, camera_configs=dict(scenario.cameras))
+                   recorders=recorders, camera_configs=dict(scenario.cameras),
+                   commands=commands)
