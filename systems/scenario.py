@@ -131,6 +131,8 @@ class OraclePerception:
     """Ground-truth affordances from renderer labels and the knowledge base (upper bound)."""
 
     score_threshold: float = 0.7
+    # Objects with fewer visible pixels than this are not detected (docs/perception.md).
+    min_visible_pixels: int = 30
 
 
 @dc.dataclass
@@ -139,6 +141,15 @@ class AffordXPerception:
 
     checkpoint: str = ""
     score_threshold: float = 0.7
+
+
+@dc.dataclass
+class NounPerception:
+    """Baseline: a ground-truth detector that picks the object the sub-task *names* by noun
+    similarity ("clean the bottle with something" -> the bottle), with no affordance reasoning."""
+
+    score_threshold: float = 0.7
+    min_visible_pixels: int = 30
 
 
 @dc.dataclass
@@ -243,8 +254,43 @@ class SlamMapping:
 class PlanningConfig:
     """Limits shared by the grasp, arm and base planners."""
 
-    standoff_distance: float = 0.9
+    # d_view: the head camera's horizontal distance to the target at the viewpoint pose
+    # (0.75 m puts the arm's mount about 0.5 m from it, within reach).
+    standoff_distance: float = 0.75
+    # Fraction of the URDF's joint velocity limits the timed arm and base motions use.
     velocity_scale: float = 0.5
+
+
+GRASP_MODES = ("physics", "attach")
+
+
+@dc.dataclass
+class ExecutorConfig:
+    """How the task executor (docs/executor.md) works through a goal's sub-tasks."""
+
+    # Run the executor: it decomposes task.goal and drives the robot until every sub-task
+    # is done or abandoned (simulation_duration is then unused). False: robot.motion plays.
+    enabled: bool = False
+    # physics: the object is held by friction alone; attach: the paper's protocol, the
+    # object is fixed to the gripper once the closed gripper is near it.
+    grasp_mode: str = "physics"
+    # Bounded retries: objects tried per sub-task (next best after a failure) and grasp
+    # executions per object (next best grasp after a failed lift).
+    max_objects: int = 3
+    max_grasps: int = 2
+    # Look around when nothing scores above the threshold: base turns of this step, at
+    # most this many extra views.
+    look_around_views: int = 7
+    look_around_step_deg: float = 45.0
+    # Grasp success: the object lifted at least this much above where it stood, held so long.
+    lift_check: float = 0.10
+    hold_seconds: float = 2.0
+    # The arm's mount to the target when grasping from a second base pose, metres.
+    grasp_reach: float = 0.5
+    # A camera (besides the head) whose frame is saved at each sub-task's end; "" = none.
+    snapshot_camera: str = ""
+    # Simulated seconds one sub-task may take before it is abandoned.
+    max_subtask_sim_s: float = 150.0
 
 
 # --------------------------------------------------------------------------- task, output
@@ -258,10 +304,14 @@ class TaskConfig:
 
 @dc.dataclass
 class OutputConfig:
-    """What a run writes besides metrics: camera frames as PNG."""
+    """What a run writes besides metrics: camera frames as PNG, a 3D replay."""
 
     # Save every n-th captured frame; 0 saves only the first and the last.
     frame_stride: int = 0
+    # Record the episode in Drake Meshcat and save it as replay.html (systems/replay.py),
+    # sampled replay_fps times per simulated second; the report embeds it.
+    replay: bool = False
+    replay_fps: float = 20.0
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
@@ -296,7 +346,7 @@ class Scenario:
     # e.g. "afx_base::head_camera_link" for the head camera.
     cameras: dict[str, CameraConfig] = dc.field(default_factory=dict)
     task: TaskConfig = dc.field(default_factory=TaskConfig)
-    perception: typing.Union[OraclePerception, AffordXPerception] = dc.field(
+    perception: typing.Union[OraclePerception, AffordXPerception, NounPerception] = dc.field(
         default_factory=OraclePerception
     )
     decomposer: typing.Union[ScriptedDecomposer, LlmDecomposer] = dc.field(
@@ -306,6 +356,8 @@ class Scenario:
         default_factory=GroundTruthMapping
     )
     planning: PlanningConfig = dc.field(default_factory=PlanningConfig)
+    # The task executor's settings (executor.enabled runs it).
+    executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
     output: OutputConfig = dc.field(default_factory=OutputConfig)
 
 
@@ -344,8 +396,12 @@ def load_scenario(
     *,
     scenario_text: str = "{}",
     scenario_name: str | None = None,
+    extra_texts: typing.Sequence[tuple[str, str]] = (),
 ) -> Scenario:
     """Load, check and validate a scenario file, then apply ``scenario_text`` overrides.
+
+    ``extra_texts`` are (source, YAML) overrides merged in order before ``scenario_text``,
+    each checked like it (a sweep's axis values); errors name their source.
 
     Semantic checks that need the object library and furniture (categories, surfaces,
     placements) run in :func:`systems.layout.resolve_layout`, which the station calls; the
@@ -366,12 +422,15 @@ def load_scenario(
             result = _drake_load(
                 source, data=text, child_name=scenario_name, defaults=result
             )
+    overrides = [(s, t) for s, t in extra_texts if t.strip() not in ("", "{}")]
     if scenario_text.strip() not in ("", "{}"):
-        _parse_checked(scenario_text, "--scenario-text", None)
-        result = _drake_load("--scenario-text", data=scenario_text, defaults=result)
+        overrides.append(("--scenario-text", scenario_text))
+    for text_source, text in overrides:
+        _parse_checked(text, text_source, None)
+        result = _drake_load(text_source, data=text, defaults=result)
     source = str(filename) if filename is not None else "--scenario-text"
-    if filename is not None and scenario_text.strip() not in ("", "{}"):
-        source += " (with --scenario-text)"
+    if filename is not None and overrides:
+        source += " (with " + ", ".join(s for s, _ in overrides) + ")"
     validate_scenario(result, source)
     return result
 
@@ -441,8 +500,55 @@ def validate_scenario(scenario: Scenario, source: str) -> None:
     _require(scenario.task.goal_place == "" or scenario.task.goal_place in names, source,
              "task.goal_place", f"no furniture named {scenario.task.goal_place!r}")
     _require(scenario.output.frame_stride >= 0, source, "output.frame_stride", "must be >= 0")
+    _require(math.isfinite(scenario.output.replay_fps) and 0 < scenario.output.replay_fps <= 100,
+             source, "output.replay_fps", "must be in (0, 100] frames per second")
+    _validate_executor(scenario, source)
+    threshold = scenario.perception.score_threshold
+    _require(math.isfinite(threshold) and 0.0 <= threshold <= 1.0, source,
+             "perception.score_threshold", "must be within 0 .. 1")
+    _require(getattr(scenario.perception, "min_visible_pixels", 1) >= 1, source,
+             "perception.min_visible_pixels", "must be >= 1")
     for i, directive in enumerate(scenario.directives):
         add = directive.add_model
         if add is not None and "://" not in add.file:
             _require(Path(add.file).is_file(), source, f"directives[{i}].add_model.file",
                      f"no such model file {add.file!r}")
+
+
+def runs_executor(scenario: Scenario) -> bool:
+    """Whether the executor drives the robot (else the scenario's knots play back)."""
+    return scenario.executor.enabled
+
+
+def _validate_executor(scenario: Scenario, source: str) -> None:
+    ex = scenario.executor
+    _require(ex.grasp_mode in GRASP_MODES, source, "executor.grasp_mode",
+             f"unknown grasp mode {ex.grasp_mode!r} (expected {' or '.join(GRASP_MODES)})")
+    for name in ("max_objects", "max_grasps"):
+        _require(1 <= getattr(ex, name) <= 10, source, f"executor.{name}", "must be 1 to 10")
+    _require(0 <= ex.look_around_views <= 16, source, "executor.look_around_views",
+             "must be 0 to 16")
+    for name in ("look_around_step_deg", "lift_check", "hold_seconds", "grasp_reach",
+                 "max_subtask_sim_s"):
+        value = getattr(ex, name)
+        _require(math.isfinite(value) and value > 0, source, f"executor.{name}",
+                 "must be a positive number")
+    planning = scenario.planning
+    _require(0.3 <= planning.standoff_distance <= 3.0, source, "planning.standoff_distance",
+             "must be 0.3 to 3 m")
+    _require(0.05 <= planning.velocity_scale <= 1.0, source, "planning.velocity_scale",
+             "must be within 0.05 .. 1")
+    if not runs_executor(scenario):
+        return
+    _require(scenario.robot.model == "mobile", source, "robot.model",
+             "executor.enabled needs the mobile robot")
+    _require(not scenario.robot.motion, source, "robot.motion",
+             "must be empty when executor.enabled (the executor commands the robot)")
+    _require(bool(scenario.task.goal.strip()), source, "task.goal",
+             "executor.enabled needs a goal to decompose")
+    _require("head" in scenario.cameras, source, "cameras",
+             "the executor perceives through a camera named 'head'")
+    _require(bool(scenario.task.goal_place), source, "task.goal_place",
+             "the executor needs the furniture where served objects go")
+    _require(ex.snapshot_camera == "" or ex.snapshot_camera in scenario.cameras, source,
+             "executor.snapshot_camera", f"no camera named {ex.snapshot_camera!r}")
