@@ -1,0 +1,210 @@
+"""Model and training configuration of Afford-X, as dataclasses loaded from YAML.
+
+Two named model sizes: ``slim`` (the CPU default that we train and ship) and ``paper`` (the
+paper's transformer widths and depths; its RoBERTa / ResNet-101 encoders have no weights here,
+so it keeps our two packaged encoders). Training configs live in ``assets/affordx/configs``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+STAGES = ("teacher", "student", "distill")
+
+
+class ConfigError(ValueError):
+    """A config file or field is wrong; the message names the file and the field."""
+
+
+@dataclass
+class ModelConfig:
+    """Sizes and switches of the network (everything the checkpoint needs to rebuild it)."""
+
+    d_model: int = 128
+    heads: int = 4
+    ffn: int = 256
+    encoder_layers: int = 2
+    decoder_layers: int = 2
+    queries: int = 16
+    fusion_layers: int = 1
+    dropout: float = 0.0
+    max_text_len: int = 24
+    contrastive_dim: int = 64
+    mask_dim: int = 64
+    input_width: int = 320
+    input_height: int = 240
+    levels: tuple[int, ...] = (16, 32)  # strides whose tokens enter the transformer
+    verb_attention: bool = True
+    bi_fusion: bool = True
+    two_stage: bool = True  # reference boxes of the queries from the encoder's dense proposals
+    text_frozen: bool = True
+    backbone_frozen: bool = True
+
+    def __post_init__(self) -> None:
+        self.levels = tuple(int(v) for v in self.levels)
+
+
+SIZES: dict[str, ModelConfig] = {
+    "slim": ModelConfig(),
+    "paper": ModelConfig(d_model=256, heads=8, ffn=2048, encoder_layers=6, decoder_layers=6,
+                         queries=100, fusion_layers=1, dropout=0.1, max_text_len=32,
+                         contrastive_dim=64, mask_dim=128, levels=(8, 16, 32)),
+}
+
+
+@dataclass
+class LossConfig:
+    """Weights of the loss terms and of the Hungarian matching costs."""
+
+    token: float = 1.0
+    l1: float = 5.0
+    giou: float = 2.0
+    dice: float = 1.0
+    mask_focal: float = 2.0
+    contrastive: float = 1.0
+    dense: float = 1.0  # the encoder's dense proposals (one positive per covered token)
+    no_object_weight: float = 0.1
+    cost_token: float = 1.0
+    cost_l1: float = 5.0
+    cost_giou: float = 2.0
+    temperature: float = 0.07
+
+
+@dataclass
+class DistillConfig:
+    """Noun-pronoun distillation: memory bank, clustering and the two losses."""
+
+    mode: str = "cluster"  # "cluster" (the paper) or "direct" (noun feature -> pronoun feature)
+    bank_size: int = 32
+    clusters: int = 3
+    kmeans_iters: int = 20
+    cluster_weight: float = 1.0
+    soft_target_weight: float = 1.0
+    unseen_similarity: float = 0.5  # below it an unseen task keeps its raw pronoun feature
+
+
+@dataclass
+class StageConfig:
+    """How long one stage runs and at what learning rate."""
+
+    name: str = "teacher"
+    steps: int = 1000
+    lr: float = 3e-4
+    init_from: str = ""  # a finished earlier stage whose weights start this one
+
+
+@dataclass
+class TrainConfig:
+    """A whole training run: data sampling, augmentation, stages, losses, distillation."""
+
+    size: str = "slim"
+    model: dict[str, Any] = field(default_factory=dict)  # overrides of the named size
+    seed: int = 0
+    batch_size: int = 16
+    weight_decay: float = 1e-4
+    grad_clip: float = 0.1
+    warmup_steps: int = 100
+    own_task_fraction: float = 0.4  # the task the image was composed for
+    serving_task_fraction: float = 0.4  # a seen task some annotated object serves
+    # the rest: any seen task (mostly negatives)
+    augment: bool = True
+    crop_min: float = 0.7  # smallest crop side, as a fraction of the feature map
+    min_kept_fraction: float = 0.3  # a cropped object keeps at least this share of its box
+    checkpoint_every: int = 200
+    log_every: int = 10
+    eval_images: int = 200
+    stages: list[StageConfig] = field(default_factory=lambda: [
+        StageConfig("teacher", 1500, 3e-4), StageConfig("distill", 1500, 2e-4, "teacher")])
+    loss: LossConfig = field(default_factory=LossConfig)
+    distill: DistillConfig = field(default_factory=DistillConfig)
+    workers: int = 0
+
+    def model_config(self) -> ModelConfig:
+        if self.size not in SIZES:
+            raise ConfigError(f"size: unknown model size {self.size!r} (known: {', '.join(SIZES)})")
+        return dataclasses.replace(SIZES[self.size], **self.model)
+
+
+def _build(cls, data: Any, where: str, source: str):
+    """Dataclass from a mapping, naming unknown fields and wrong types."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: {where or 'top level'}: expected a mapping")
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in data.items():
+        path = f"{where}.{key}" if where else key
+        if key not in known:
+            raise ConfigError(f"{source}: {path}: unknown field (known fields: "
+                              f"{', '.join(sorted(known))})")
+        kind = known[key].type
+        if kind in ("LossConfig", "DistillConfig"):
+            value = _build({"LossConfig": LossConfig, "DistillConfig": DistillConfig}[kind],
+                           value, path, source)
+        elif kind == "list[StageConfig]":
+            if not isinstance(value, list) or not value:
+                raise ConfigError(f"{source}: {path}: expected a non-empty list of stages")
+            value = [_build(StageConfig, v, f"{path}[{i}]", source) for i, v in enumerate(value)]
+        elif kind == "dict[str, Any]" and key == "model":
+            model_fields = {f.name for f in dataclasses.fields(ModelConfig)}
+            for name in value or {}:
+                if name not in model_fields:
+                    raise ConfigError(f"{source}: {path}.{name}: unknown field (known fields: "
+                                      f"{', '.join(sorted(model_fields))})")
+            value = dict(value or {})
+        elif kind in ("int", "float") and not isinstance(value, (int, float)):
+            raise ConfigError(f"{source}: {path}: expected a number, got {value!r}")
+        elif kind == "bool" and not isinstance(value, bool):
+            raise ConfigError(f"{source}: {path}: expected true or false, got {value!r}")
+        elif kind == "str" and not isinstance(value, str):
+            raise ConfigError(f"{source}: {path}: expected a string, got {value!r}")
+        kwargs[key] = value
+    return cls(**kwargs)
+
+
+def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
+    config.model_config()
+    names = []
+    for i, stage in enumerate(config.stages):
+        if stage.name not in STAGES:
+            raise ConfigError(f"{source}: stages[{i}].name: unknown stage {stage.name!r} "
+                              f"(known: {', '.join(STAGES)})")
+        if stage.init_from and stage.init_from not in names:
+            raise ConfigError(f"{source}: stages[{i}].init_from: {stage.init_from!r} is not an "
+                              f"earlier stage (earlier: {', '.join(names) or 'none'})")
+        if stage.name == "distill" and "teacher" not in names:
+            raise ConfigError(f"{source}: stages[{i}]: distill needs an earlier teacher stage")
+        if stage.steps <= 0:
+            raise ConfigError(f"{source}: stages[{i}].steps: must be positive")
+        names.append(stage.name)
+    if len(set(names)) != len(names):
+        raise ConfigError(f"{source}: stages: each stage may appear once")
+    if config.distill.mode not in ("cluster", "direct"):
+        raise ConfigError(f"{source}: distill.mode: expected 'cluster' or 'direct'")
+    if config.distill.clusters < 1:
+        raise ConfigError(f"{source}: distill.clusters: must be at least 1")
+    return config
+
+
+def train_config_from_dict(data: dict[str, Any], source: str = "<config>") -> TrainConfig:
+    return validate_train_config(_build(TrainConfig, data or {}, "", source), source)
+
+
+def load_train_config(path: str | Path) -> TrainConfig:
+    """Read a training config YAML (safe loader) into a validated ``TrainConfig``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such training config file")
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: not valid YAML ({str(error).splitlines()[0]})") from None
+    return train_config_from_dict(data, str(path))
+
+
+def config_to_dict(config: Any) -> Any:
+    return dataclasses.asdict(config)

@@ -1,0 +1,150 @@
+"""``AffordX``: the trained model behind the affordance-backend interface.
+
+``AffordX.from_checkpoint(path).predict(rgb, task)`` runs the frozen EfficientNet-Lite0 and
+MiniLM-L6 encoders (from their packages), the trained network and the frozen memory bank,
+and returns ranked :class:`Detection` objects in the input image's pixels.
+
+Which memory-bank centres a task uses: its own bank when the task was seen in distillation;
+for any other task the bank of the seen task whose sentence embedding is most similar, if
+that cosine similarity is at least ``unseen_similarity`` (0.5 by default); otherwise the raw
+pronoun feature is kept.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from PIL import Image
+from torch.nn import functional as F
+
+from perception.affordance import Detection
+from perception.affordx.backbone import EfficientNetLite0, load_pretrained_lite0
+from perception.affordx.boxes import cxcywh_to_xyxy
+from perception.affordx.checkpoint import CheckpointError, load_checkpoint, load_weights
+from perception.affordx.distill import MemoryBank
+from perception.affordx.model import AffordXNet, scores_from_logits
+from perception.affordx.text import pronoun_prompt, shared_prompt_encoder
+from perception.knowledge.model import normalize_task
+
+SCORE_FLOOR = 0.05
+DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "assets" / "affordx" / "slim.safetensors"
+
+
+def resolve_device(device: str) -> torch.device:
+    if device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(device)
+
+
+def image_features(backbone: EfficientNetLite0, rgb: np.ndarray | torch.Tensor,
+                   device: torch.device) -> dict[int, torch.Tensor]:
+    """[B, H, W, 3] uint8 (already at the model's input size) -> multi-scale features."""
+    x = torch.as_tensor(rgb, device=device).permute(0, 3, 1, 2)
+    with torch.inference_mode():
+        return backbone.features(EfficientNetLite0.normalize(x))
+
+
+class AffordX:
+    """The learned affordance backend (see the module docstring)."""
+
+    name = "affordx"
+
+    def __init__(self, net: AffordXNet, bank: MemoryBank, bank_tasks: list[str],
+                 task_embeddings: np.ndarray | None, prompt: str, unseen_similarity: float,
+                 device: torch.device, meta: dict | None = None):
+        self.net = net.eval().to(device)
+        self.config = net.config
+        self.bank = bank
+        self.bank_tasks = bank_tasks
+        self.task_embeddings = task_embeddings
+        self.prompt = prompt
+        self.unseen_similarity = unseen_similarity
+        self.device = device
+        self.meta = meta or {}
+        self.backbone = load_pretrained_lite0().to(device)
+        self.text = shared_prompt_encoder(self.config.max_text_len, str(device))
+        self._bank_for: dict[str, str | None] = {}
+
+    @staticmethod
+    def from_checkpoint(path: str | Path, device: str = "cpu") -> "AffordX":
+        checkpoint = load_checkpoint(path)
+        net = AffordXNet(checkpoint.model)
+        load_weights(net, checkpoint, path)
+        bank = MemoryBank(1, checkpoint.model.d_model)
+        embeddings = None
+        if checkpoint.bank:
+            try:
+                size = int(checkpoint.bank["bank.features"].shape[1])
+                bank = MemoryBank.from_tensors(checkpoint.bank_tasks, checkpoint.bank, size,
+                                               checkpoint.model.d_model)
+            except (KeyError, IndexError, RuntimeError) as error:
+                raise CheckpointError(f"{path}: memory bank tensors are incomplete ({error})") from None
+            if "bank.task_embeddings" in checkpoint.bank:
+                embeddings = checkpoint.bank["bank.task_embeddings"].float().numpy()
+        similarity = float(checkpoint.meta.get("distill", {}).get("unseen_similarity", 0.5))
+        return AffordX(net, bank, checkpoint.bank_tasks, embeddings, checkpoint.prompt,
+                       similarity, resolve_device(device), checkpoint.meta)
+
+    def bank_task(self, task: str) -> str | None:
+        """The bank whose centres ``task`` uses (None: keep the raw pronoun feature)."""
+        key = normalize_task(task)
+        if key in self._bank_for:
+            return self._bank_for[key]
+        chosen = None
+        if key in self.bank.centres:
+            chosen = key
+        elif self.bank.centres and self.task_embeddings is not None:
+            query = self.text.sentence_embeddings([" ".join(task.split())])[0]
+            similarity = self.task_embeddings @ query
+            best = int(np.argmax(similarity))
+            if similarity[best] >= self.unseen_similarity and self.bank_tasks[best] in self.bank.centres:
+                chosen = self.bank_tasks[best]
+        self._bank_for[key] = chosen
+        return chosen
+
+    def _prepare(self, rgb: np.ndarray) -> np.ndarray:
+        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+            raise ValueError(f"predict needs an H x W x 3 uint8 image, got {rgb.dtype} {rgb.shape}")
+        size = (self.config.input_width, self.config.input_height)
+        if (rgb.shape[1], rgb.shape[0]) != size:
+            rgb = np.asarray(Image.fromarray(rgb).resize(size, Image.BILINEAR))
+        return rgb
+
+    def predict(self, rgb: np.ndarray, task: str) -> list[Detection]:
+        return self.predict_batch([rgb], [task])[0]
+
+    def predict_batch(self, images: list[np.ndarray], tasks: list[str]) -> list[list[Detection]]:
+        """Detections for each (image, task) pair, ranked, above a small score floor."""
+        if len(images) != len(tasks):
+            raise ValueError(f"predict_batch got {len(images)} images and {len(tasks)} tasks")
+        if not images:
+            return []
+        sizes = [img.shape[:2] for img in images]
+        batch = np.stack([self._prepare(img) for img in images])
+        features = image_features(self.backbone, batch, self.device)
+        text = self.text.batch([pronoun_prompt(t) for t in tasks], self.device)
+        banks = [self.bank_task(t) for t in tasks]
+
+        def select(feature: torch.Tensor):
+            return self.bank.select([b or "" for b in banks], feature)
+
+        with torch.inference_mode():
+            out = self.net(features, **text, select=select if any(banks) else None)
+        return [self._detections(out, i, sizes[i]) for i in range(len(images))]
+
+    def _detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:
+        height, width = size
+        scores = scores_from_logits(out["logits"][i]).cpu()
+        keep = torch.nonzero(scores >= SCORE_FLOOR).flatten()
+        keep = keep[scores[keep].argsort(descending=True)]
+        if len(keep) == 0:
+            return []
+        boxes = cxcywh_to_xyxy(out["boxes"][i, keep]).clamp(0, 1).cpu()
+        boxes = boxes * torch.tensor([width, height, width, height])
+        masks = F.interpolate(out["masks"][i, keep][None].float(), size=(height, width),
+                              mode="bilinear", align_corners=False)[0] > 0
+        masks = masks.cpu().numpy()
+        return [Detection(tuple(boxes[j].tolist()), masks[j], float(scores[keep[j]]),
+                          extras={"query": int(keep[j])}) for j in range(len(keep))]

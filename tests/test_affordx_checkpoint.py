@@ -1,0 +1,98 @@
+"""Afford-X inference API and checkpoints: round trip, predict outputs, one-line errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from perception.affordance import AffordanceBackend, Detection
+from perception.affordx import AffordX, CheckpointError
+from perception.affordx.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from perception.affordx.config import ModelConfig
+from perception.affordx.distill import MemoryBank
+from perception.affordx.model import AffordXNet
+
+TINY = ModelConfig(d_model=32, heads=2, ffn=64, encoder_layers=1, decoder_layers=2, queries=6,
+                   contrastive_dim=16, mask_dim=16, input_width=160, input_height=120)
+TASK = "drink water with something"
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(tmp_path_factory) -> Path:
+    torch.manual_seed(0)
+    net = AffordXNet(TINY)
+    bank = MemoryBank(4, TINY.d_model)
+    for i in range(5):
+        bank.insert(TASK, torch.randn(TINY.d_model) + i)
+    bank.update_centres(2, 10, 0)
+    names, tensors = bank.to_tensors(2)
+    tensors["bank.task_embeddings"] = torch.nn.functional.normalize(torch.randn(len(names), 384), dim=1)
+    path = tmp_path_factory.mktemp("ckpt") / "tiny.safetensors"
+    save_checkpoint(path, Checkpoint(TINY, net.state_dict(), tensors, names,
+                                     meta={"stage": "distill"}))
+    return path
+
+
+def test_round_trip_keeps_every_tensor(tiny_checkpoint: Path) -> None:
+    loaded = load_checkpoint(tiny_checkpoint)
+    torch.manual_seed(0)
+    reference = AffordXNet(TINY).state_dict()
+    assert loaded.model == TINY
+    assert set(loaded.weights) == set(reference)
+    for key, value in reference.items():
+        torch.testing.assert_close(loaded.weights[key], value)
+    assert loaded.bank_tasks == [TASK]
+    assert loaded.bank["bank.counts"].tolist() == [4]  # a bank of 4 after 5 inserts
+    assert loaded.meta["stage"] == "distill"
+
+
+def test_predict_returns_ranked_detections_at_input_resolution(tiny_checkpoint: Path) -> None:
+    model = AffordX.from_checkpoint(tiny_checkpoint)
+    assert isinstance(model, AffordanceBackend) and model.name == "affordx"
+    rgb = np.random.default_rng(0).integers(0, 255, (90, 200, 3), dtype=np.uint8)
+    detections = model.predict(rgb, TASK)
+    assert detections, "an untrained model still scores its queries above the floor"
+    scores = [d.score for d in detections]
+    assert scores == sorted(scores, reverse=True) and min(scores) >= 0.05
+    for d in detections:
+        assert isinstance(d, Detection) and d.mask.shape == (90, 200)
+        x0, y0, x1, y1 = d.box
+        assert 0 <= x0 <= x1 <= 200 and 0 <= y0 <= y1 <= 90
+    assert model.bank_task(TASK) == TASK
+    batch = model.predict_batch([rgb, rgb], [TASK, TASK])
+    assert [d.score for d in batch[0]] == pytest.approx(scores, abs=1e-5)
+
+
+def test_missing_checkpoint_is_one_line(tmp_path: Path) -> None:
+    with pytest.raises(CheckpointError, match="not found") as info:
+        AffordX.from_checkpoint(tmp_path / "nothing.safetensors")
+    assert "\n" not in str(info.value) and "nothing" in str(info.value)
+    assert isinstance(info.value, ValueError)
+
+
+def test_corrupt_tensors_are_one_line(tiny_checkpoint: Path, tmp_path: Path) -> None:
+    (tmp_path / "bad.json").write_text(Path(str(tiny_checkpoint).replace(".safetensors", ".json")).read_text())
+    (tmp_path / "bad.safetensors").write_bytes(b"not a tensor file at all")
+    with pytest.raises(CheckpointError, match="bad.safetensors: unreadable") as info:
+        AffordX.from_checkpoint(tmp_path / "bad.safetensors")
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda m: m.update(format_version=99), "format_version 99"),
+    (lambda m: m.update(format="other"), "not an Afford-X checkpoint"),
+    (lambda m: m["model_config"].update(d_model=48), "shape"),
+    (lambda m: m["model_config"].update(colour=1), "does not know"),
+])
+def test_incompatible_metadata_is_one_line(tiny_checkpoint: Path, tmp_path: Path, edit, message) -> None:
+    meta = json.loads(tiny_checkpoint.with_suffix(".json").read_text())
+    edit(meta)
+    (tmp_path / "x.json").write_text(json.dumps(meta))
+    (tmp_path / "x.safetensors").write_bytes(tiny_checkpoint.read_bytes())
+    with pytest.raises(CheckpointError, match=message) as info:
+        AffordX.from_checkpoint(tmp_path / "x.json")
+    assert "\n" not in str(info.value) and "x." in str(info.value)
