@@ -68,6 +68,9 @@ class DatasetConfig:
     # Renders of one plan (new placement and camera) before drawing a new task and objects
     # of the same composition type, when a planned target ends up hidden.
     max_attempts: int = 8
+    # Distractors must be visible too (not only targets): three-candidate scenes need all
+    # three objects in view.
+    require_visible_distractors: bool = False
     # Also write each image's label ids as 16-bit PNG under labels/ (for checking masks).
     save_label_images: bool = False
     # Knowledge base file; empty means the shipped assets/knowledge/tasks.yaml.
@@ -188,6 +191,8 @@ def write_metadata(root: Path, config: DatasetConfig, knowledge_base, splits: li
     path = root / "dataset.json"
     if path.is_file():
         previous = json.loads(path.read_text())
+        # Config fields added since the dataset was made count as their defaults.
+        previous["config"] = {**dc.asdict(DatasetConfig()), **previous.get("config", {})}
         for key in ("format_version", "generator_version", "seed", "config"):
             if previous.get(key) != meta[key]:
                 raise ScenarioError(str(path), key, "differs from the dataset already in this "
@@ -219,7 +224,8 @@ def _render_until_visible(renderer: DatasetSceneRenderer, content: SplitContent,
                 continue
             visible = [o for o in scene.objects if o.visible_pixels >= config.min_visible_pixels]
             targets = [o.category for o in visible if o.role == "target"]
-            if len(targets) == len(plan.targets):
+            every = not config.require_visible_distractors or len(visible) == len(requests)
+            if len(targets) == len(plan.targets) and every:
                 return plan, scene, visible, targets
     return None
 

@@ -47,8 +47,12 @@ class CompositionConfig:
                              f"(known: {list(COMPOSITIONS)})")
         if any(v < 0 for v in self.ratios.values()) or sum(self.ratios.values()) <= 0:
             raise ValueError(f"{source}.ratios: must be non-negative with a positive sum")
-        if self.max_instances < 2:
-            raise ValueError(f"{source}.max_instances: must be at least 2 for SCMO scenes")
+        # SCMO and MCMO place two objects of one category; SCSO-only sets need one instance.
+        needs_two = any(self.ratios.get(k, 0) > 0 for k in ("SCMO", "MCMO"))
+        least = 2 if needs_two else 1
+        if self.max_instances < least:
+            raise ValueError(f"{source}.max_instances: must be at least {least}"
+                             + (" for SCMO / MCMO scenes" if needs_two else ""))
         lo, hi = self.distractors
         if not 0 <= lo <= hi:
             raise ValueError(f"{source}.distractors: must be [min, max] with 0 <= min <= max")
