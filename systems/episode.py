@@ -18,8 +18,9 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from systems.cameras import CameraFrame
 from systems.layout import Layout, resolve_layout
+from systems.executor import Executor, build_executor, decomposed_subtasks
 from systems.run_directory import RunDirectory
-from systems.scenario import Scenario, dump_scenario
+from systems.scenario import Scenario, dump_scenario, runs_executor
 from systems.station import Station, build_station
 
 ProgressCallback = Callable[[float, float], None]  # (sim time now, sim time total)
@@ -40,6 +41,9 @@ class EpisodeResult:
     saved_frames: list[dict] = field(default_factory=list)
     objects: int = 0
     error: str = ""
+    # The executor's goal outcome (systems.outcomes.GoalOutcome.to_json(); "stopped_at"
+    # names the sub-task a failed run stopped in); empty when no executor ran.
+    goal: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -69,6 +73,10 @@ class _FrameSaver:
         self.saved.append(record)
         self._run.event("frame", **record)
 
+    def save(self, frame: CameraFrame) -> None:
+        """Save this frame whatever its index (the executor's on-demand renders)."""
+        self._save(frame)
+
     def flush(self) -> None:
         for frame in self._last.values():
             self._save(frame)
@@ -97,9 +105,11 @@ def run_episode(
     started = time.perf_counter()
     result = EpisodeResult("failed", 0.0, 0.0, 0.0, 0.0, 0, objects=len(layout.objects))
     station: Station | None = None
+    executor: Executor | None = None
     try:
-        station = build_station(scenario, layout, frame_sink=saver, cache_dir=cache_dir,
-                                source=source)
+        executes = runs_executor(scenario)  # frames then render on demand, not at fps
+        station = build_station(scenario, layout, frame_sink=None if executes else saver,
+                                cache_dir=cache_dir, source=source)
         write_labels(run, station)
         simulator = Simulator(station.diagram)
         ApplySimulatorConfig(scenario.simulator_config, simulator)
@@ -109,8 +119,13 @@ def run_episode(
         wall_start = time.perf_counter()
         end = scenario.simulation_duration
         try:
+            if executes:
+                executor = build_executor(scenario, station, simulator, run, source=source,
+                                          save_frame=saver.save, progress=progress)
+                executor.run(decomposed_subtasks(scenario, run, layout, source))
+                result.status = "ok"
             t = simulator.get_context().get_time()
-            while t < end - 1e-9:
+            while not executes and t < end - 1e-9:
                 t = min(end, t + PROGRESS_CHUNK_S)
                 simulator.AdvanceTo(t)
                 if progress is not None:
@@ -131,6 +146,11 @@ def run_episode(
                 result.cameras[name] = {"frames": recorder.frames, **recorder.times.summary()}
                 result.frames += recorder.frames
         result.saved_frames = saver.saved
+        if executor is not None:
+            result.goal = executor.outcome.to_json()
+            if result.status != "ok":
+                result.goal["stopped_at"] = executor.stage
+            result.frames = executor.frames
         run.write_json("metrics.json", result.to_json())
         run.event("episode_end", status=result.status, sim_time_s=result.sim_time_s,
                   wall_time_s=result.wall_time_s)

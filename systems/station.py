@@ -22,6 +22,7 @@ from pydrake.systems.sensors import CameraConfig
 from pydrake.trajectories import PiecewisePolynomial
 
 from systems.commands import RobotCommandSource
+from systems.grasp_modes import PALM_BODY, Attachment, add_attachment
 from systems.cameras import (
     FrameRecorder,
     FrameSink,
@@ -70,6 +71,8 @@ class Station:
     recorders: dict[str, FrameRecorder] = field(default_factory=dict)
     # The settable joint commands (knot playback by default; the executor replaces them).
     commands: RobotCommandSource | None = None
+    # The attach grasp mode's constraint pool (inactive until an object is attached).
+    attachment: Attachment | None = None
 
     camera_configs: dict[str, CameraConfig] = field(default_factory=dict)
 
@@ -231,6 +234,11 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
         object_instances[placed.name] = instance
         labels[int(body.index())] = LabelInfo("object", placed.name, placed.category,
                                               placed.variant)
+    attachment = None
+    if scenario.executor.grasp_mode == "attach" and object_instances:
+        first = next(iter(object_instances.values()))
+        attachment = add_attachment(plant, plant.GetBodyByName(PALM_BODY, handles.arm),
+                                    plant.GetBodyByName("body", first))
     plant.Finalize()
 
     groups = knot_trajectories(scenario, handles)
@@ -259,4 +267,4 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
     return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, robot=handles,
                    layout=layout, labels=labels, object_instances=object_instances,
                    recorders=recorders, camera_configs=dict(scenario.cameras),
-                   commands=commands)
+                   commands=commands, attachment=attachment)

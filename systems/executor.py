@@ -1,0 +1,649 @@
+"""The task executor: a composite goal, sub-task by sub-task, in the physics simulation.
+
+An agent loop around Drake's ``Simulator``: between ``AdvanceTo`` calls it renders the head
+camera on demand, asks the affordance backend, plans, and hands the station's
+``RobotCommandSource`` new base / head / arm / gripper trajectories. Per sub-task (the
+paper's four phases):
+
+1. *reasoning*: detections on the head-camera frame, those at or above the backend's score
+   threshold kept, objects already brought to the goal left out; with none, the base turns
+   on the spot (bounded views) and looks again;
+2. *viewpoint*: the chosen mask's depth gives the target's position; the base drives (A* on
+   the occupancy grid, TOPPRA-timed) to a standoff pose ``d_view`` from it, the head tilts at
+   it, and the camera looks again; the mask splits the RGB-D cloud into object and scene;
+3. *grasp planning* on the object cloud against the scene cloud and the furniture;
+4. *motion*: approach, descend, close, lift, carry posture, drive to the goal furniture, a
+   free place point on its top (clear of what was placed before and of what the camera sees
+   there), lower, open, retreat, stow.
+
+Failures are bounded retries: the next grasp (after a failed lift, re-perceived), then the
+next object. Every attempt is an event in ``events.jsonl``; the sub-task outcomes
+(``systems.outcomes``) are checked against the simulator's ground truth: the chosen
+category serves the task (knowledge base), the object was lifted ``lift_check`` and held
+``hold_seconds``, and it rests on the goal top.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+
+from perception.affordance import AffordanceBackend, Detection, above_threshold
+from perception.knowledge import UnknownTaskError, load_knowledge_base
+from perception.pointcloud import depth_to_cloud
+from planning.arm_motion import ArmSegment
+from planning.failures import PlanningFailure
+from planning.grasp import plan_grasps
+from planning.navigation import (
+    ARM_MOUNT_XY,
+    HEAD_CAMERA_XY,
+    ROBOT_FOOTPRINT,
+    BasePlanner,
+    Footprint,
+    time_base_path,
+)
+from planning.obstacles import DepthView
+from planning.robot_model import RobotPlacement, base_limits
+from planning.timing import TimingConfig, time_parametrize
+from systems.cameras import CameraFrame, camera_intrinsics
+from systems.commands import hold, ramp, shifted
+from systems.grasp_modes import attach, deactivate_all, release
+from systems.manipulation import (
+    ArmPlan,
+    PerceivedTarget,
+    held_in_new_scene,
+    mount_xy,
+    pick_scene,
+    place_scene,
+    plan_pick,
+    plan_place,
+    plan_stow,
+)
+from systems.outcomes import PHASES, GoalOutcome, SubTaskOutcome
+from systems.run_directory import RunDirectory
+from systems.scenario import STOW_ARM_POSTURE, Scenario
+from systems.scene_geometry import (
+    furniture_boxes,
+    inside_region,
+    occupancy_from_geometry,
+    room_boxes,
+    surface_under,
+    top_box,
+)
+from systems.station import Station
+
+STOW = np.array(STOW_ARM_POSTURE)
+HEAD_HEIGHT = 1.39  # head_tilt joint above the floor (afx_base.urdf)
+HEAD_X = -0.17  # head_tilt joint along the base's x
+LOOK_TILT_DEG = 28.0  # head tilt while searching: tables 1-4 m away in view
+MIN_OBJECT_POINTS = 30
+MATCH_RADIUS = 0.2  # m: a detection this near the target's last position is the target
+SETTLE_S = 0.2
+GRIPPER_CLOSE_S = 0.8
+ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
+
+
+@dataclass
+class Candidate:
+    """A detection above threshold, located in the world, and (for metrics) what it is."""
+
+    detection: Detection
+    centroid: np.ndarray
+    points: np.ndarray  # world points under the mask
+    name: str  # the object under most of the mask (ground truth, for checks and events)
+    category: str
+
+
+class SubTaskFailure(Exception):
+    """Ends one attempt; ``kind`` prefixes the sub-task's failure text."""
+
+    def __init__(self, kind: str, reason: str):
+        super().__init__(f"{kind}: {reason}")
+        self.kind = kind
+        self.reason = reason
+
+
+class Executor:
+    """Runs a goal's sub-tasks on a built station whose simulator is initialised."""
+
+    def __init__(self, scenario: Scenario, station: Station, simulator: Simulator,
+                 run: RunDirectory, backend: AffordanceBackend, *,
+                 save_frame: Callable[[CameraFrame], None] | None = None,
+                 progress: Callable[[float, float], None] | None = None):
+        self.scenario = scenario
+        self.config = scenario.executor
+        self.station = station
+        self.plant = station.plant
+        self.simulator = simulator
+        self.run_dir = run
+        self.backend = backend
+        self.save_frame = save_frame
+        self.progress = progress
+        self.threshold = float(getattr(backend, "score_threshold",
+                                       getattr(scenario.perception, "score_threshold", 0.7)))
+        self.kb = load_knowledge_base()
+        self.known = furniture_boxes(station.layout) + room_boxes(scenario.room)
+        self.grid = occupancy_from_geometry(self.known, scenario.room)
+        self._planners: dict[float, BasePlanner] = {}
+        self.planner = self._planner(ROBOT_FOOTPRINT.x_max)
+        self.goal_top = top_box(station.layout.piece(scenario.task.goal_place))
+        self.rng = np.random.default_rng(scenario.random_seed)
+        self.placed: list[tuple[str, np.ndarray]] = []  # (object name, world xy)
+        self.frames = 0
+        self.outcome = GoalOutcome(scenario.task.goal, getattr(backend, "name", "backend"),
+                                   self.config.grasp_mode)
+        self.stage = "start"
+        self._phase_times: dict[str, float] = {}
+        self.velocity_scale = scenario.planning.velocity_scale
+        self._base_limits = base_limits().scaled(self.velocity_scale)
+        self.object_names = list(station.object_instances)
+        self._label_names = {k: v.name for k, v in station.labels.items() if v.kind == "object"}
+        self._robot_labels = [k for k, v in station.labels.items() if v.kind == "robot"]
+        if station.attachment is not None:
+            deactivate_all(self.plant, self._plant_context(), station.attachment)
+
+    # ------------------------------------------------------------------ state and time
+    def _root(self):
+        return self.simulator.get_mutable_context()
+
+    def _plant_context(self):
+        return self.plant.GetMyMutableContextFromRoot(self._root())
+
+    def _command_context(self):
+        return self.station.commands.GetMyMutableContextFromRoot(self._root())
+
+    @property
+    def now(self) -> float:
+        return self.simulator.get_context().get_time()
+
+    def base_pose(self) -> np.ndarray:
+        q = self.plant.GetPositions(self._plant_context(), self.station.robot.base)
+        return np.array(q[:3])
+
+    def arm_q(self) -> np.ndarray:
+        return np.array(self.plant.GetPositions(self._plant_context(), self.station.robot.arm)[:7])
+
+    def object_pose(self, name: str) -> RigidTransform:
+        return self.station.object_body(name).EvalPoseInWorld(self._plant_context())
+
+    def _advance(self, duration: float) -> None:
+        end = self.now + max(0.0, duration)
+        while self.now < end - 1e-9:
+            self.simulator.AdvanceTo(min(end, self.now + 0.5))
+            if self.progress is not None:
+                self.progress(self.now, 0.0)
+
+    @contextmanager
+    def _phase(self, name: str):
+        tic = time.perf_counter()
+        try:
+            yield
+        finally:
+            self._phase_times[name] = self._phase_times.get(name, 0.0) + time.perf_counter() - tic
+
+    def _event(self, kind: str, **fields) -> None:
+        self.run_dir.event(kind, sim_time=round(self.now, 3), **fields)
+
+    # ------------------------------------------------------------------ commands
+    def _command(self, **trajectories) -> None:
+        self.station.commands.set(self._command_context(), **trajectories)
+
+    def _set_head(self, tilt: float, duration: float = 0.6) -> None:
+        now = self.now
+        current = self.station.commands.commanded(self._command_context(), "head")
+        self._command(head=ramp(current, [tilt], now, duration))
+        self._advance(duration + 0.1)
+
+    def _gripper(self, width: float, duration: float) -> None:
+        now = self.now
+        current = self.station.commands.commanded(self._command_context(), "gripper")
+        self._command(gripper=ramp(current, [width], now, duration))
+        self._advance(duration)
+
+    def _run_segment(self, segment: ArmSegment) -> None:
+        start = self.now + 0.02
+        trajectory = shifted(segment.timed.trajectory, start)
+        if segment.mode == "holding":  # keep squeezing: the closed command stays
+            self._command(arm=trajectory)
+        else:
+            self._command(arm=trajectory, gripper=hold([segment.width]))
+        self._advance(trajectory.end_time() - self.now + SETTLE_S)
+
+    def _run_base(self, trajectory) -> None:
+        start = self.now + 0.02
+        shifted_trajectory = shifted(trajectory, start)
+        self._command(base=shifted_trajectory)
+        self._advance(shifted_trajectory.end_time() - self.now + 0.4)
+
+    def _planner(self, x_max: float) -> BasePlanner:
+        key = round(max(ROBOT_FOOTPRINT.x_max, x_max), 2)
+        if key not in self._planners:
+            footprint = Footprint(ROBOT_FOOTPRINT.x_min, key, ROBOT_FOOTPRINT.y_min,
+                                  ROBOT_FOOTPRINT.y_max)
+            self._planners[key] = BasePlanner(self.grid, footprint)
+        return self._planners[key]
+
+    def _drive(self, goal: np.ndarray, planner: BasePlanner | None = None,
+               why: str = "") -> None:
+        """Plan, time and execute a base path to ``goal``; SubTaskFailure if unplannable."""
+        planner = planner or self.planner
+        start = self.base_pose()
+        if np.linalg.norm(goal[:2] - start[:2]) < 0.01 and abs(_wrap(goal[2] - start[2])) < 0.01:
+            return
+        goal = np.array([goal[0], goal[1], start[2] + _wrap(goal[2] - start[2])])
+        tic = time.perf_counter()
+        path = planner.plan(start, goal)
+        if isinstance(path, PlanningFailure):
+            raise SubTaskFailure("no_base_path", f"{why}: {path.reason}")
+        timed = time_base_path(planner, path)
+        if isinstance(timed, PlanningFailure):
+            raise SubTaskFailure("timing", f"{why}: {timed.reason}")
+        self._event("drive", why=why, goal=[round(float(v), 3) for v in goal],
+                    length=round(path.length, 3), duration=round(timed.duration, 2),
+                    planning_s=round(time.perf_counter() - tic, 3))
+        self._run_base(timed.trajectory)
+
+    def _straight_base(self, goal: np.ndarray) -> None:
+        """A short straight base move (backing off), timed by TOPPRA."""
+        start = self.base_pose()
+        timed = time_parametrize(np.array([start, goal]), self._base_limits,
+                                 TimingConfig(control_spacing=0.05))
+        if isinstance(timed, PlanningFailure):
+            raise SubTaskFailure("timing", f"back off: {timed.reason}")
+        self._run_base(timed.trajectory)
+
+    # ------------------------------------------------------------------ perception
+    def _render(self, camera: str = "head") -> CameraFrame:
+        diagram, root = self.station.diagram, self._root()
+        color = np.array(diagram.GetOutputPort(f"{camera}.rgb_image").Eval(root).data, copy=True)
+        depth = np.array(diagram.GetOutputPort(f"{camera}.depth_image").Eval(root).data,
+                         copy=True)[..., 0]
+        label = np.array(diagram.GetOutputPort(f"{camera}.label_image").Eval(root).data,
+                         copy=True)[..., 0]
+        frame = CameraFrame(camera, self.frames, self.now, color, depth, label)
+        self.frames += 1
+        if self.save_frame is not None:
+            self.save_frame(frame)
+        return frame
+
+    def _perceive(self, task: str, exclude: set[str]) -> tuple[CameraFrame, list[Candidate]]:
+        frame = self._render("head")
+        rgb = frame.color[..., :3]
+        if callable(getattr(self.backend, "set_labels", None)):
+            self.backend.set_labels(frame.label)
+        detections = self.backend.predict(rgb, task)
+        kept = above_threshold(detections, self.threshold)
+        X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
+        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
+        candidates = []
+        for detection in kept:
+            depth = np.where(detection.mask, frame.depth, np.inf)
+            points = depth_to_cloud(depth, intrinsics).transformed(X_WC).points
+            if len(points) < MIN_OBJECT_POINTS:
+                continue
+            name, category = self._identify(frame.label, detection.mask)
+            centroid = np.median(points, axis=0)
+            if name in exclude or self._already_placed(centroid):
+                continue
+            candidates.append(Candidate(detection, centroid, points, name, category))
+        self._event("perception", task=task, frame=frame.index,
+                    detections=[{"score": round(d.score, 3), "category": d.category,
+                                 "pixels": d.area} for d in detections[:8]],
+                    candidates=[{"object": c.name, "category": c.category,
+                                 "score": round(c.detection.score, 3),
+                                 "xyz": [round(float(v), 3) for v in c.centroid]}
+                                for c in candidates])
+        return frame, candidates
+
+    def _identify(self, label: np.ndarray, mask: np.ndarray) -> tuple[str, str]:
+        """The object under most of a mask (the renderer's truth, used to score outcomes)."""
+        ids, counts = np.unique(label[mask], return_counts=True)
+        for k in np.argsort(-counts):
+            name = self._label_names.get(int(ids[k]))
+            if name is not None:
+                return name, self.station.labels[int(ids[k])].category
+        return "", ""
+
+    def _already_placed(self, centroid: np.ndarray) -> bool:
+        if inside_region(self.goal_top, centroid, height=0.35):
+            return True
+        return any(np.linalg.norm(centroid[:2] - xy) < 0.08 for _, xy in self.placed)
+
+    def _look_tilt(self, target: np.ndarray) -> float:
+        x, y, yaw = self.base_pose()
+        head = np.array([x + math.cos(yaw) * HEAD_X, y + math.sin(yaw) * HEAD_X])
+        tilt = math.atan2(HEAD_HEIGHT - float(target[2]),
+                          float(np.linalg.norm(np.asarray(target[:2]) - head)))
+        return float(np.clip(tilt, math.radians(-29.0), math.radians(74.0)))
+
+    def _find(self, task: str, exclude: set[str]) -> list[Candidate]:
+        """Perceive; when nothing serves the task here, turn on the spot and look again."""
+        _, candidates = self._perceive(task, exclude)
+        if candidates:
+            return candidates
+        self._set_head(math.radians(LOOK_TILT_DEG))
+        step = math.radians(self.config.look_around_step_deg)
+        for view in range(1, self.config.look_around_views + 1):
+            pose = self.base_pose()
+            goal = np.array([pose[0], pose[1], pose[2] + step])
+            try:
+                self._drive(goal, why="look around")
+            except SubTaskFailure as failure:
+                self._event("look_around", view=view, turned=False, reason=failure.reason)
+                continue
+            _, candidates = self._perceive(task, exclude)
+            self._event("look_around", view=view, turned=True, found=len(candidates))
+            if candidates:
+                return candidates
+        return []
+
+    def _target_view(self, frame: CameraFrame, candidate: Candidate) -> PerceivedTarget:
+        """Split the view's cloud by the detection's mask into object and scene clouds."""
+        X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
+        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
+        mask = candidate.detection.mask
+        robot = np.isin(frame.label, self._robot_labels)  # the robot's self-filter
+        scene_depth = np.where(mask | robot, np.inf, frame.depth)
+        scene = depth_to_cloud(scene_depth, intrinsics, stride=2).transformed(X_WC).points
+        support = surface_under(self.known, candidate.centroid - [0, 0, 0.0], below=0.4)
+        if support is None:
+            raise SubTaskFailure("no_support", "the target stands on no known furniture top")
+        view = DepthView(frame.depth, intrinsics.fx, intrinsics.fy, intrinsics.cx,
+                         intrinsics.cy, X_WC)
+        return PerceivedTarget(candidate.points, scene, X_WC[:3, 3].copy(), view, support)
+
+    # ------------------------------------------------------------------ the goal
+    def run(self, subtasks: list[str]) -> GoalOutcome:
+        for index, task in enumerate(subtasks):
+            self.stage = f"subtask {index + 1}/{len(subtasks)}: {task}"
+            outcome = SubTaskOutcome(task)
+            self.outcome.subtasks.append(outcome)
+            self._subtask(task, outcome)
+        self.stage = "done"
+        return self.outcome
+
+    def _subtask(self, task: str, outcome: SubTaskOutcome) -> None:
+        self._phase_times = {}
+        started = self.now
+        self._event("subtask_start", task=task)
+        try:
+            serving = self.kb.task(task)
+        except UnknownTaskError as error:
+            serving = None
+            self._event("warning", task=task, reason=str(error))
+        tried: set[str] = set()
+        while outcome.attempts < self.config.max_objects:
+            if self.now - started > self.config.max_subtask_sim_s:
+                outcome.failure = outcome.failure or "time: the sub-task's time budget ran out"
+                break
+            with self._phase("perceive"):
+                candidates = self._find(task, tried)
+            if not candidates:
+                outcome.failure = (outcome.failure + "; " if outcome.failure else "") + (
+                    "no_detection: nothing above the threshold "
+                    f"{self.threshold:.2f} after looking around")
+                break
+            choice = candidates[0]
+            outcome.attempts += 1
+            outcome.chosen_object, outcome.chosen_category = choice.name, choice.category
+            outcome.chosen_score = choice.detection.score
+            outcome.reasoning = bool(serving and serving.rank(choice.category) is not None)
+            outcome.grasp = outcome.place = False
+            self._event("choice", task=task, attempt=outcome.attempts, object=choice.name,
+                        category=choice.category, score=round(choice.detection.score, 3),
+                        serves=outcome.reasoning)
+            try:
+                self._fetch(task, choice, outcome)
+                outcome.failure = ""
+                break
+            except SubTaskFailure as failure:
+                outcome.failure = str(failure)
+                self._event("attempt_failed", task=task, object=choice.name,
+                            failure=failure.kind, reason=failure.reason)
+                self._recover()
+                tried.add(choice.name)
+        outcome.success = outcome.reasoning and outcome.grasp and outcome.place
+        outcome.phase_times_s = {k: round(self._phase_times.get(k, 0.0), 3) for k in PHASES}
+        if self.config.snapshot_camera:
+            self._render(self.config.snapshot_camera)
+        self._event("subtask_end", **outcome.to_json(), sim_seconds=round(self.now - started, 2))
+
+    def _recover(self) -> None:
+        """After a failed attempt: let go of anything, put the arm back in its stow posture."""
+        if self.station.attachment is not None and self.station.attachment.attached:
+            release(self.plant, self._plant_context(), self.station.attachment)
+        self._gripper(0.1, 0.4)
+        if np.max(np.abs(self.arm_q() - STOW)) < 0.05:
+            return
+        x, y, yaw = self.base_pose()
+        scene = place_scene(RobotPlacement.mobile(x, y, yaw, 0.5), self.known, np.zeros((0, 3)),
+                            np.zeros(3))
+        plan = plan_stow(scene, self.arm_q(), 0.1, STOW, self._arm_limits(scene), self.rng)
+        if isinstance(plan, PlanningFailure):  # straight back in joint space, slowly
+            self._command(arm=ramp(self.arm_q(), STOW, self.now, 4.0))
+            self._advance(4.2)
+            self._event("recover", stow="joint-space ramp", reason=plan.reason)
+            return
+        for segment in plan.segments:
+            self._run_segment(segment)
+        self._event("recover", stow="planned")
+
+    def _arm_limits(self, scene):
+        return scene.limits.scaled(self.velocity_scale)
+
+    # ------------------------------------------------------------------ one object
+    def _fetch(self, task: str, choice: Candidate, outcome: SubTaskOutcome) -> None:
+        target_xyz = choice.centroid
+        # (ii) viewpoint
+        with self._phase("viewpoint"):
+            pose = self.planner.standoff_pose(target_xyz[:2], self.scenario.planning.standoff_distance,
+                                              HEAD_CAMERA_XY, prefer_xy=self.base_pose()[:2],
+                                              extra=(0.0, 0.05, 0.1, 0.15))
+            if isinstance(pose, PlanningFailure):
+                raise SubTaskFailure("no_viewpoint", pose.reason)
+            self._drive(pose, why="viewpoint")
+            self._set_head(self._look_tilt(target_xyz))
+        for grasp_try in range(1, self.config.max_grasps + 1):
+            with self._phase("perceive"):
+                frame, candidates = self._perceive(task, set())
+                match = _nearest(candidates, target_xyz, choice.name)
+                if match is None:
+                    raise SubTaskFailure("lost", "the target is not seen from the viewpoint")
+                target_xyz = match.centroid
+                target = self._target_view(frame, match)
+            placement = RobotPlacement.mobile(*self.base_pose(), float(self._head_tilt()))
+            with self._phase("grasp_planning"):
+                scene = pick_scene(placement, self.known, target)
+                grasps = plan_grasps(target.object_points, target.scene_points,
+                                     viewpoint=target.viewpoint,
+                                     furniture=list(self.known) + [],
+                                     support_z=target.support.top, scene=scene,
+                                     q_seed=STOW, rng=self.rng)
+            self._event("grasp_plan", object=choice.name, attempt=grasp_try,
+                        found=not isinstance(grasps, PlanningFailure),
+                        reason=grasps.reason if isinstance(grasps, PlanningFailure) else "",
+                        grasps=0 if isinstance(grasps, PlanningFailure) else len(grasps.grasps))
+            if isinstance(grasps, PlanningFailure):
+                raise SubTaskFailure("no_grasp", grasps.reason)
+            with self._phase("motion_planning"):
+                pick = plan_pick(scene, self.arm_q(), grasps.grasps, target, self.base_pose(),
+                                 self.goal_top.top, self._arm_limits(scene), self.rng)
+            if isinstance(pick, PlanningFailure):
+                self._event("pick_plan", object=choice.name, ok=False, reason=pick.reason)
+                raise SubTaskFailure(pick.kind, f"pick: {pick.reason}")
+            self._event("pick_plan", object=choice.name, ok=True,
+                        width=round(pick.grasp.width, 4), score=round(pick.grasp.score, 3),
+                        durations=[round(s.timed.duration, 2) for s in pick.segments])
+            with self._phase("execution"):
+                lifted = self._execute_pick(pick, choice.name)
+            if lifted:
+                break
+            self._event("grasp_failed", object=choice.name, attempt=grasp_try)
+            self._recover()
+            if grasp_try == self.config.max_grasps:
+                raise SubTaskFailure("grasp", "the object was not lifted and held")
+        outcome.grasp = True
+        with self._phase("place"):
+            self._carry_and_place(pick, choice.name, target.radius)
+        outcome.place = self._check_place(choice.name)
+        if not outcome.place:
+            raise SubTaskFailure("place", "the object does not rest on the goal top")
+        self.placed.append((choice.name, self.object_pose(choice.name).translation()[:2].copy()))
+
+    def _head_tilt(self) -> float:
+        return float(self.plant.GetPositions(self._plant_context(), self.station.robot.base)[3])
+
+    def _execute_pick(self, pick: ArmPlan, name: str) -> bool:
+        """Approach, descend, close, lift, carry posture; True when lifted and held."""
+        z0 = self.object_pose(name).translation()[2]
+        approach, descend, lift, to_carry = pick.segments
+        self._gripper(approach.width, 0.3)
+        self._run_segment(approach)
+        self._run_segment(descend)
+        self._gripper(0.0, GRIPPER_CLOSE_S)
+        self._advance(0.2)
+        attachment = self.station.attachment
+        if attachment is not None:
+            tcp = self._tcp_position()
+            distance = float(np.linalg.norm(self.object_pose(name).translation() - tcp))
+            if distance <= ATTACH_DISTANCE:
+                attach(self.plant, self._plant_context(), attachment,
+                       self.station.object_body(name), name)
+            self._event("attach", object=name, distance=round(distance, 3),
+                        attached=attachment.attached == name)
+        for segment in (lift, to_carry):
+            self._run_segment(segment)
+        rise = self.object_pose(name).translation()[2] - z0
+        self._advance(self.config.hold_seconds)
+        rise_after = self.object_pose(name).translation()[2] - z0
+        near = float(np.linalg.norm(self.object_pose(name).translation() - self._tcp_position()))
+        ok = bool(rise >= self.config.lift_check and rise_after >= self.config.lift_check
+                  and near < 0.25)
+        self._event("grasp_check", object=name, lifted=round(float(rise), 3),
+                    after_hold=round(float(rise_after), 3), distance_to_gripper=round(near, 3),
+                    ok=ok)
+        return ok
+
+    def _tcp_position(self) -> np.ndarray:
+        frame = self.plant.GetFrameByName("gripper_tcp", self.station.robot.arm)
+        return frame.CalcPoseInWorld(self._plant_context()).translation()
+
+    def _carry_and_place(self, pick: ArmPlan, name: str, radius: float) -> None:
+        width, opening = pick.grasp.width, pick.grasp.opening
+        # The carried object sticks out in front of the base: a longer footprint.
+        pose = self.base_pose()
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        d = self._tcp_position()[:2] - pose[:2]
+        reach_x = float(c * d[0] + s * d[1]) + radius + 0.03
+        planner = self._planner(reach_x)
+        if not planner.pose_free(pose):  # over the table now: back off first
+            for k in range(1, 13):
+                back = pose - np.array([c, s, 0.0]) * 0.05 * k
+                if planner.pose_free(back) and self.planner.segment_free(pose, back):
+                    self._straight_base(back)
+                    break
+            else:
+                raise SubTaskFailure("no_base_path", "cannot back off with the object")
+        occupied = np.array([xy for _, xy in self.placed]).reshape(-1, 2)
+        chosen = planner.place_pose(self.goal_top, self.config.grasp_reach, ARM_MOUNT_XY,
+                                    prefer_xy=self.base_pose()[:2], occupied_xy=occupied,
+                                    clearance=radius + 0.08)
+        if isinstance(chosen, PlanningFailure):
+            raise SubTaskFailure("no_place_pose", chosen.reason)
+        base_goal, place_xy = chosen
+        self._drive(base_goal, planner, why="carry")
+        self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
+        frame = self._render("head")
+        X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
+        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
+        robot = np.isin(frame.label, self._robot_labels)
+        cloud = depth_to_cloud(np.where(robot, np.inf, frame.depth), intrinsics,
+                               stride=2).transformed(X_WC).points
+        tcp = self._tcp_position()
+        keep = (np.linalg.norm(cloud - tcp, axis=1) > 0.25) & (cloud[:, 2] > self.goal_top.top + 0.01)
+        keep &= np.linalg.norm(cloud[:, :2] - place_xy, axis=1) < 1.2
+        seen = cloud[keep]
+        placement = RobotPlacement.mobile(*self.base_pose(), self._head_tilt())
+        with self._phase("motion_planning"):
+            scene = place_scene(placement, self.known, seen, X_WC[:3, 3])
+            q_now = self.arm_q()
+            X_WG_now = scene.tcp_pose(scene.full_q(q_now, width))
+            held = held_in_new_scene(pick.held, X_WG_now)
+            plan = plan_place(scene, q_now, width, opening, held, place_xy, self.goal_top.top,
+                              STOW, self._arm_limits(scene), self.rng)
+        self._event("place_plan", object=name, ok=not isinstance(plan, PlanningFailure),
+                    place_xy=[round(float(v), 3) for v in place_xy],
+                    reason=plan.reason if isinstance(plan, PlanningFailure) else "")
+        if isinstance(plan, PlanningFailure):
+            raise SubTaskFailure(plan.kind, f"place: {plan.reason}")
+        preplace, lower, retreat, stow = plan.segments
+        self._run_segment(preplace)
+        self._run_segment(lower)
+        if self.station.attachment is not None and self.station.attachment.attached:
+            release(self.plant, self._plant_context(), self.station.attachment)
+        self._gripper(opening, 0.5)
+        self._run_segment(retreat)
+        self._run_segment(stow)
+        self._advance(0.5)
+
+    def _check_place(self, name: str) -> bool:
+        X = self.object_pose(name)
+        velocity = self.station.object_body(name).EvalSpatialVelocityInWorld(
+            self._plant_context()).translational()
+        body_xyz = X.translation()
+        inside = bool(inside_region(self.goal_top, body_xyz, height=0.04))
+        resting = bool(np.linalg.norm(velocity) < 0.05)
+        self._event("place_check", object=name, xyz=[round(float(v), 3) for v in body_xyz],
+                    inside=inside, resting=resting)
+        return inside and resting
+
+
+def _nearest(candidates: list[Candidate], xyz: np.ndarray, name: str) -> Candidate | None:
+    """The candidate nearest the target's last position, within MATCH_RADIUS."""
+    best = None
+    for c in candidates:
+        d = float(np.linalg.norm(c.centroid[:2] - xyz[:2]))
+        if d <= MATCH_RADIUS and (best is None or d < best[0]):
+            best = (d, c)
+    return None if best is None else best[1]
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def build_executor(scenario: Scenario, station: Station, simulator: Simulator,
+                   run: RunDirectory, *, source: str = "<scenario>",
+                   save_frame: Callable[[CameraFrame], None] | None = None,
+                   progress: Callable[[float, float], None] | None = None) -> Executor:
+    """The executor with the backend the scenario's ``perception`` selects."""
+    from systems.perception_system import label_categories, make_backend
+
+    backend = make_backend(scenario.perception, label_categories(station.labels), source=source)
+    return Executor(scenario, station, simulator, run, backend, save_frame=save_frame,
+                    progress=progress)
+
+
+def decomposed_subtasks(scenario: Scenario, run: RunDirectory, layout, source: str) -> list[str]:
+    """The goal's sub-task texts from the scenario's decomposer (recorded as an event).
+
+    A goal that is itself a task of the knowledge base ("drink water with something") is its
+    one sub-task, as in the paper's single-task trials.
+    """
+    from systems.decomposition import decompose_task
+
+    if scenario.task.goal.strip() in load_knowledge_base():
+        run.event("decomposition", requested="single_task", backend_used="single_task",
+                  goal=scenario.task.goal, subtasks=[{"task": scenario.task.goal.strip()}])
+        return [scenario.task.goal.strip()]
+    result = decompose_task(scenario, source=source, layout=layout, run=run)
+    if not result.subtasks:
+        raise SubTaskFailure("decomposition", result.error or "the goal gave no sub-tasks")
+    return [subtask.task for subtask in result.subtasks]

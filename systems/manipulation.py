@@ -1,0 +1,303 @@
+"""Pick, carry and place plans for the executor, composed from the planners in ``planning``.
+
+``planning.arm_motion.plan_pick_and_place`` picks and places from one base pose (the
+planning benchmark). The executor drives in between, so its plan is split in two:
+
+- pick (at the grasp pose): approach (RRT) -> descend (straight) -> close -> lift
+  (straight, holding) -> carry posture (RRT, holding), the object held over the front of the
+  base, above the goal top, so the base can drive with it;
+- place (at the goal furniture, after driving): pre-place (RRT, holding) -> lower (straight)
+  -> open -> retreat (straight) -> stow (RRT, free).
+
+Planning sees only what the head camera saw (PerceivedTarget): the target's cloud, the scene
+cloud as voxel columns, unseen table-top space as occupied, and the furniture boxes. Every
+segment is TOPPRA-timed and re-checked densely (``time_segment``). Failures come back typed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from planning.arm_motion import (
+    ArmSegment,
+    HeldObject,
+    MotionConfig,
+    cartesian_move,
+    place_pose,
+    rrt_connect,
+    set_mode,
+    time_segment,
+)
+from planning.failures import PlanningFailure
+from planning.grasp import Grasp
+from planning.ik import IkConfig, solve_ik, translated
+from planning.navigation import ARM_MOUNT_XY
+from planning.obstacles import DepthView, ObstacleBox, cloud_to_boxes
+from planning.robot_model import RobotPlacement
+from planning.scene import PlanningScene
+from planning.timing import TimingConfig
+
+# What the camera did not see near a table top counts as occupied up to this height, and
+# seen clutter hides this much behind it (as in benchmarks/planning.py).
+UNSEEN_HEIGHT = 0.3
+CLUTTER_SHADOW = 0.10
+# Carry posture: tool positions tried in the base frame (x forward, y left), metres.
+CARRY_XS = (0.28, 0.36, 0.22, 0.44)
+CARRY_YS = (-0.14, 0.0)
+CARRY_CLEARANCE = 0.12  # object bottom above the highest goal top while carrying
+
+
+@dataclass
+class PerceivedTarget:
+    """What one head-camera view gave of the target: world clouds and the view itself."""
+
+    object_points: np.ndarray  # (N, 3)
+    scene_points: np.ndarray  # (M, 3), target and robot pixels removed
+    viewpoint: np.ndarray  # camera position
+    view: DepthView
+    support: ObstacleBox  # the furniture top it stands on
+
+    @property
+    def centroid(self) -> np.ndarray:
+        return self.object_points.mean(axis=0)
+
+    @property
+    def radius(self) -> float:
+        c = self.centroid
+        return float(np.max(np.linalg.norm(self.object_points[:, :2] - c[:2], axis=1)))
+
+
+@dataclass
+class ArmPlan:
+    """Timed segments to execute in order, plus what the pick or place decided."""
+
+    segments: list[ArmSegment]
+    grasp: Grasp | None = None
+    held: HeldObject | None = None
+    q_end: np.ndarray | None = None  # arm angles at the end
+    seconds: dict[str, float] = field(default_factory=dict)
+    place_xy: np.ndarray | None = None
+
+
+def pick_scene(placement: RobotPlacement, known: list[ObstacleBox],
+               target: PerceivedTarget) -> PlanningScene:
+    """The planning scene at the grasp pose from one view (see module docstring)."""
+    centre = target.centroid
+    near = np.linalg.norm(target.scene_points[:, :2] - centre[:2], axis=1) < 0.9
+    scene_points = target.scene_points[near]
+    hidden = target.view.unknown_above(target.support, UNSEEN_HEIGHT,
+                                       keep_out=(centre, target.radius + 0.08))
+    clutter = cloud_to_boxes(np.vstack([scene_points, hidden]), 0.02, known=known,
+                             viewpoint=target.viewpoint, shadow_depth=CLUTTER_SHADOW,
+                             name="clutter")
+    target_boxes = cloud_to_boxes(target.object_points, 0.02, known=known, known_margin=0.003,
+                                  viewpoint=target.viewpoint, shadow_depth=0.02, name="target")
+    return PlanningScene(placement, known, clutter, target_boxes)
+
+
+def place_scene(placement: RobotPlacement, known: list[ObstacleBox],
+                seen_points: np.ndarray, viewpoint: np.ndarray) -> PlanningScene:
+    """The planning scene at the goal: furniture plus what the camera saw on the goal top."""
+    clutter = cloud_to_boxes(seen_points, 0.02, known=known, viewpoint=viewpoint,
+                             shadow_depth=CLUTTER_SHADOW, name="clutter") if len(
+        seen_points) else []
+    return PlanningScene(placement, known, clutter, ())
+
+
+def _timed(scene: PlanningScene, segment: ArmSegment, held: HeldObject | None,
+           limits, config: MotionConfig) -> ArmSegment | PlanningFailure:
+    set_mode(scene, segment.mode, held)
+    timed = time_segment(scene, segment, limits, TimingConfig(), config)
+    if isinstance(timed, PlanningFailure):
+        return PlanningFailure(timed.kind, f"{segment.name}: {timed.reason}")
+    segment.timed = timed
+    return segment
+
+
+def carry_posture(scene: PlanningScene, X_WG: RigidTransform, base_pose: np.ndarray,
+                  tcp_above_bottom: float, carry_top: float, width: float,
+                  q_seed: np.ndarray, rng: np.random.Generator) -> np.ndarray | PlanningFailure:
+    """Arm angles holding the object over the front of the base, its bottom above
+    ``carry_top``, the tool turned with the base (its orientation relative to the base
+    kept as grasped)."""
+    x, y, yaw = base_pose
+    R_base = RotationMatrix.MakeZRotation(yaw)
+    z = max(float(X_WG.translation()[2]), carry_top + CARRY_CLEARANCE + tcp_above_bottom)
+    for cx in CARRY_XS:
+        for cy in CARRY_YS:
+            p = np.array([x, y, 0.0]) + R_base.matrix() @ np.array([cx, cy, 0.0])
+            X = RigidTransform(X_WG.rotation(), [p[0], p[1], z])
+            q = solve_ik(scene, X, width, q_seed, IkConfig(), rng)
+            if not isinstance(q, PlanningFailure):
+                return q
+    return PlanningFailure("unreachable", "no carry posture over the base is reachable")
+
+
+def plan_pick(scene: PlanningScene, q_start: np.ndarray, grasps: list[Grasp],
+              target: PerceivedTarget, base_pose: np.ndarray, carry_top: float,
+              limits, rng: np.random.Generator, config: MotionConfig = MotionConfig(),
+              max_grasps: int = 4) -> ArmPlan | PlanningFailure:
+    """Approach, descend, lift and carry posture for the first grasp that works end to end."""
+    reasons = []
+    support_z = target.support.top
+    for grasp in grasps[:max_grasps]:
+        plan = _pick_with(scene, np.asarray(q_start, float), grasp, target, base_pose,
+                          carry_top, support_z, limits, rng, config)
+        set_mode(scene, "free")
+        if isinstance(plan, ArmPlan):
+            return plan
+        reasons.append(plan)
+    if not reasons:
+        return PlanningFailure("no_grasp", "no grasp to plan with")
+    kind = "unreachable" if {r.kind for r in reasons} == {"unreachable"} else "no_path"
+    return PlanningFailure(kind, f"{len(reasons)} grasps tried; first: {reasons[0].reason}")
+
+
+def _pick_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp,
+               target: PerceivedTarget, base_pose: np.ndarray, carry_top: float,
+               support_z: float, limits, rng: np.random.Generator,
+               config: MotionConfig) -> ArmPlan | PlanningFailure:
+    if grasp.q_grasp is None or grasp.q_pregrasp is None:
+        return PlanningFailure("unreachable", "the grasp has no IK solution")
+    opening, width = grasp.opening, grasp.width
+    X_WG = scene.tcp_pose(grasp.q_grasp)
+    held = HeldObject(target.object_points, X_WG, support_z)
+    set_mode(scene, "free")
+    approach = rrt_connect(scene, scene.full_q(q_start, opening), grasp.q_pregrasp, config, rng)
+    if isinstance(approach, PlanningFailure):
+        return PlanningFailure(approach.kind, f"approach: {approach.reason}")
+    set_mode(scene, "touch_target")
+    descend = cartesian_move(scene, grasp.q_pregrasp, X_WG, opening, config, rng)
+    if isinstance(descend, PlanningFailure):
+        return PlanningFailure(descend.kind, f"descend: {descend.reason}")
+    set_mode(scene, "holding", held)
+    q_closed = descend[-1].copy()
+    q_closed[scene.finger_indices] = scene.full_q(np.zeros(7), width)[scene.finger_indices]
+    lift = None
+    for height in (config.lift_height, 0.5 * config.lift_height):
+        lift = cartesian_move(scene, q_closed, translated(X_WG, [0.0, 0.0, height]), width,
+                              config, rng)
+        if not isinstance(lift, PlanningFailure):
+            break
+    if isinstance(lift, PlanningFailure):
+        return PlanningFailure(lift.kind, f"lift: {lift.reason}")
+    tcp_above_bottom = float(X_WG.translation()[2] - support_z)
+    q_carry = carry_posture(scene, scene.tcp_pose(lift[-1]), base_pose, tcp_above_bottom,
+                            carry_top, width, scene.arm_q(lift[-1]), rng)
+    if isinstance(q_carry, PlanningFailure):
+        return q_carry
+    to_carry = rrt_connect(scene, lift[-1], q_carry, config, rng)
+    if isinstance(to_carry, PlanningFailure):
+        return PlanningFailure(to_carry.kind, f"carry posture: {to_carry.reason}")
+    segments = [ArmSegment("approach", approach, opening, "free"),
+                ArmSegment("descend", descend, opening, "touch_target"),
+                ArmSegment("lift", lift, width, "holding"),
+                ArmSegment("carry_posture", to_carry, width, "holding")]
+    for k, segment in enumerate(segments):
+        timed = _timed(scene, segment, held, limits, config)
+        if isinstance(timed, PlanningFailure):
+            return timed
+    set_mode(scene, "free")
+    return ArmPlan(segments, grasp=grasp, held=held, q_end=scene.arm_q(q_carry))
+
+
+def held_in_new_scene(held: HeldObject, X_WG_now: RigidTransform) -> HeldObject:
+    """The held object's points and support, moved with the gripper to its pose now."""
+    X = X_WG_now @ held.X_WG.inverse()
+    points = (X.GetAsMatrix4() @ np.c_[held.points, np.ones(len(held.points))].T)[:3].T
+    support = held.support_z
+    if support is not None:
+        bottom = np.array([*held.points[:, :2].mean(axis=0), support])
+        support = float((X @ bottom)[2])
+    return HeldObject(points, X_WG_now, support)
+
+
+def plan_place(scene: PlanningScene, q_start: np.ndarray, width: float, opening: float,
+               held: HeldObject, place_xy: np.ndarray, surface_z: float, q_stow: np.ndarray,
+               limits, rng: np.random.Generator,
+               config: MotionConfig = MotionConfig()) -> ArmPlan | PlanningFailure:
+    """Pre-place, lower, (open), retreat and stow from the carry posture at the goal."""
+    set_mode(scene, "holding", held)
+    q_now = scene.full_q(np.asarray(q_start, float), width)
+    found = None
+    for height in (config.lift_height, 0.5 * config.lift_height):
+        for yaw_deg in config.place_yaws_deg:
+            X_place = place_pose(held.X_WG, held.points, place_xy, surface_z, config.place_drop,
+                                 math.radians(yaw_deg), held.support_z)
+            q_pre = solve_ik(scene, translated(X_place, [0.0, 0.0, height]), width,
+                             np.asarray(q_start, float), IkConfig(), rng)
+            if isinstance(q_pre, PlanningFailure):
+                continue
+            if not isinstance(solve_ik(scene, X_place, width, scene.arm_q(q_pre), IkConfig(),
+                                       rng), PlanningFailure):
+                found = (X_place, q_pre)
+                break
+        if found is not None:
+            break
+    if found is None:
+        set_mode(scene, "free")
+        return PlanningFailure("unreachable", "no reachable place pose")
+    X_place, q_pre = found
+    to_pre = rrt_connect(scene, q_now, q_pre, config, rng)
+    if isinstance(to_pre, PlanningFailure):
+        set_mode(scene, "free")
+        return PlanningFailure(to_pre.kind, f"to pre-place: {to_pre.reason}")
+    lower = cartesian_move(scene, q_pre, X_place, width, config, rng)
+    if isinstance(lower, PlanningFailure):
+        set_mode(scene, "free")
+        return PlanningFailure(lower.kind, f"lower: {lower.reason}")
+    set_mode(scene, "touch_target")
+    q_open = lower[-1].copy()
+    q_open[scene.finger_indices] = scene.full_q(np.zeros(7), opening)[scene.finger_indices]
+    retreat_to = translated(X_place, -config.pregrasp_distance * X_place.rotation().matrix()[:, 2])
+    retreat = cartesian_move(scene, q_open, retreat_to, opening, config, rng)
+    if isinstance(retreat, PlanningFailure):
+        set_mode(scene, "free")
+        return PlanningFailure(retreat.kind, f"retreat: {retreat.reason}")
+    set_mode(scene, "free")
+    stow = rrt_connect(scene, retreat[-1], scene.full_q(q_stow, opening), config, rng)
+    if isinstance(stow, PlanningFailure):
+        return PlanningFailure(stow.kind, f"stow: {stow.reason}")
+    segments = [ArmSegment("preplace", to_pre, width, "holding"),
+                ArmSegment("lower", lower, width, "holding"),
+                ArmSegment("retreat", retreat, opening, "touch_target"),
+                ArmSegment("stow", stow, opening, "free")]
+    for segment in segments:
+        timed = _timed(scene, segment, held, limits, config)
+        if isinstance(timed, PlanningFailure):
+            set_mode(scene, "free")
+            return timed
+    set_mode(scene, "free")
+    return ArmPlan(segments, held=held, q_end=np.asarray(q_stow, float), place_xy=place_xy)
+
+
+def plan_stow(scene: PlanningScene, q_start: np.ndarray, width: float, q_stow: np.ndarray,
+              limits, rng: np.random.Generator,
+              config: MotionConfig = MotionConfig()) -> ArmPlan | PlanningFailure:
+    """Back to the stow posture in free space (after a failed grasp, say)."""
+    set_mode(scene, "free")
+    start = scene.full_q(np.asarray(q_start, float), width)
+    mode = "free" if scene.config_free(start) else "touch_target"
+    set_mode(scene, mode)
+    path = rrt_connect(scene, start, scene.full_q(q_stow, width), config, rng)
+    if isinstance(path, PlanningFailure):
+        set_mode(scene, "free")
+        return path
+    segment = ArmSegment("stow", path, width, mode)
+    timed = _timed(scene, segment, None, limits, config)
+    set_mode(scene, "free")
+    if isinstance(timed, PlanningFailure):
+        return timed
+    return ArmPlan([segment], q_end=np.asarray(q_stow, float))
+
+
+def mount_xy(base_pose: np.ndarray) -> np.ndarray:
+    """World xy of the arm's mount for a base pose."""
+    x, y, yaw = base_pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([x + c * ARM_MOUNT_XY[0] - s * ARM_MOUNT_XY[1],
+                     y + s * ARM_MOUNT_XY[0] + c * ARM_MOUNT_XY[1]])

@@ -1,0 +1,82 @@
+"""The static world as planners take it: furniture and room boxes, surfaces, goal regions.
+
+With ``GroundTruthMapping`` (the default) the executor plans on the scene's own geometry:
+each furniture box and the room's walls as :class:`~planning.obstacles.ObstacleBox`, and the
+occupancy grid rasterised from them. The goal region of a sub-task is the top of the goal
+furniture, so "placed" means resting on that top, inside its edges.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planning.navigation import OccupancyGrid
+from planning.obstacles import ObstacleBox
+from systems.furniture import FurniturePiece
+from systems.layout import Layout
+from systems.scenario import RoomConfig
+
+
+def piece_boxes(piece: FurniturePiece) -> list[ObstacleBox]:
+    """A furniture piece's boxes in the world, named ``<piece>_<box>``."""
+    c, s = math.cos(piece.yaw), math.sin(piece.yaw)
+    boxes = []
+    for box in piece.boxes:
+        x, y, z = box.center
+        boxes.append(ObstacleBox((piece.xy[0] + c * x - s * y, piece.xy[1] + s * x + c * y, z),
+                                 box.size, piece.yaw, f"{piece.name}_{box.name}"))
+    return boxes
+
+
+def furniture_boxes(layout: Layout) -> list[ObstacleBox]:
+    return [box for piece in layout.furniture for box in piece_boxes(piece)]
+
+
+def room_boxes(room: RoomConfig) -> list[ObstacleBox]:
+    """Floor and walls, as the station builds them."""
+    sx, sy = room.size
+    t, h = room.wall_thickness, room.wall_height
+    return [ObstacleBox((0.0, 0.0, -0.05), (sx + 2 * t, sy + 2 * t, 0.1), 0.0, "floor"),
+            ObstacleBox(((sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), 0.0, "wall_east"),
+            ObstacleBox((-(sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), 0.0, "wall_west"),
+            ObstacleBox((0.0, (sy + t) / 2, h / 2), (sx, t, h), 0.0, "wall_north"),
+            ObstacleBox((0.0, -(sy + t) / 2, h / 2), (sx, t, h), 0.0, "wall_south")]
+
+
+def occupancy_from_geometry(boxes: list[ObstacleBox], room: RoomConfig,
+                            resolution: float = 0.05) -> OccupancyGrid:
+    sx, sy = room.size
+    t = room.wall_thickness
+    return OccupancyGrid.from_boxes(boxes, (-sx / 2 - t, -sy / 2 - t, sx / 2 + t, sy / 2 + t),
+                                    resolution)
+
+
+def top_box(piece: FurniturePiece) -> ObstacleBox:
+    """The piece's top surface as a thin box: the highest surface, its full rectangle."""
+    surface = piece.surfaces[-1]
+    return ObstacleBox(tuple(np.asarray(surface.center) - [0.0, 0.0, 0.015]),
+                       (2 * surface.half_size[0], 2 * surface.half_size[1], 0.03), surface.yaw,
+                       f"{piece.name}_top")
+
+
+def surface_under(boxes: list[ObstacleBox], xyz: np.ndarray, below: float = 0.25
+                  ) -> ObstacleBox | None:
+    """The highest box top within ``below`` under a point whose footprint holds it."""
+    best = None
+    for box in boxes:
+        if box.name in ("floor",):
+            continue
+        if not box.contains_xy(np.asarray(xyz)[None, :2])[0]:
+            continue
+        if xyz[2] - below <= box.top <= xyz[2] + 0.02 and (best is None or box.top > best.top):
+            best = box
+    return best
+
+
+def inside_region(region: ObstacleBox, xyz: np.ndarray, height: float = 0.06,
+                  margin: float = 0.0) -> bool:
+    """Whether a point (an object's bottom) lies over ``region``'s top, within ``height``."""
+    over = bool(region.contains_xy(np.asarray(xyz)[None, :2], margin=-margin)[0])
+    return over and abs(float(xyz[2]) - region.top) <= height
