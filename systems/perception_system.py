@@ -47,27 +47,18 @@ class LearnedBackend:
         return self.model.predict(rgb, task)
 
 
-def _require_file(path: Path, source: str, what: str) -> None:
-    if not path.is_file():
-        raise ScenarioError(source, "perception.checkpoint", f"no checkpoint file {str(path)!r}"
-                            f"{what}")
-
-
 def _affordx_backend(config: AffordXPerception, source: str) -> LearnedBackend:
-    # A path the user wrote is checked first: that error needs no model code.
-    if config.checkpoint:
-        _require_file(Path(config.checkpoint).expanduser().resolve(), source, "")
     try:
         from perception.affordx import DEFAULT_CHECKPOINT, AffordX, CheckpointError
     except ImportError as error:
-        raise ScenarioError(source, "perception", f"the Afford-X model is not available: "
+        raise ScenarioError(source, "perception", f"the Afford-X model cannot be loaded: "
                             f"{error}") from None
-    path = Path(config.checkpoint or DEFAULT_CHECKPOINT).expanduser().resolve()
-    _require_file(path, source, "" if config.checkpoint else " (the shipped default)")
+    path = Path(config.checkpoint).expanduser() if config.checkpoint else DEFAULT_CHECKPOINT
     try:
         model = AffordX.from_checkpoint(path)
     except CheckpointError as error:
-        raise ScenarioError(source, "perception.checkpoint", str(error)) from None
+        shipped = "" if config.checkpoint else "the shipped checkpoint (checkpoint: \"\"): "
+        raise ScenarioError(source, "perception.checkpoint", f"{shipped}{error}") from None
     return LearnedBackend(model, config.score_threshold)
 
 

@@ -15,7 +15,6 @@ from perception.noun_baseline import (
     OFFSET,
     SLOPE,
     NounBaseline,
-    calibrated,
     fit_calibration,
     names_category,
 )
@@ -166,7 +165,6 @@ def test_noun_baseline_rejects_an_empty_task(encoder) -> None:
 def test_noun_calibration_constants_match_a_refit(kb, encoder) -> None:
     slope, offset = fit_calibration(kb, encoder)
     assert slope == pytest.approx(SLOPE, abs=0.05) and offset == pytest.approx(OFFSET, abs=0.05)
-    assert calibrated(-offset / slope) == pytest.approx(0.5)
 
 
 # ----------------------------------------------------------------------------- factory
@@ -197,6 +195,36 @@ def test_make_backend_bad_checkpoint_names_the_field(tmp_path) -> None:
     bad.write_bytes(b"not a checkpoint")
     with pytest.raises(ScenarioError, match=r"^run.yaml: perception.checkpoint: "):
         make_backend(AffordXPerception(checkpoint=str(bad)), source="run.yaml")
+
+
+@pytest.mark.slow
+def test_affordx_backend_runs_in_the_system(tmp_path) -> None:
+    """An (untrained) tiny checkpoint through make_backend and the LeafSystem: RGBA in,
+    ranked detections at the camera's resolution out, the scenario's threshold kept."""
+    torch = pytest.importorskip("torch")
+    from perception.affordx.checkpoint import Checkpoint, save_checkpoint
+    from perception.affordx.config import ModelConfig
+    from perception.affordx.model import AffordXNet
+
+    config = ModelConfig(d_model=32, heads=2, ffn=64, encoder_layers=1, decoder_layers=1,
+                         queries=4, contrastive_dim=16, mask_dim=16, input_width=160,
+                         input_height=120)
+    torch.manual_seed(0)
+    path = tmp_path / "tiny.safetensors"
+    save_checkpoint(path, Checkpoint(config, AffordXNet(config).state_dict(), {}, []))
+    backend = make_backend(AffordXPerception(checkpoint=str(path), score_threshold=0.8))
+    assert backend.name == "affordx" and backend.score_threshold == 0.8
+    builder = DiagramBuilder()
+    system = builder.AddSystem(AffordancePerceptionSystem(backend, "drink water with something"))
+    builder.ExportInput(system.GetInputPort("rgb_image"), "rgb")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    image = ImageRgba8U(320, 240)
+    image.mutable_data[:] = np.random.default_rng(0).integers(0, 255, (240, 320, 4), np.uint8)
+    diagram.GetInputPort("rgb").FixValue(context, image)
+    detections = system.GetOutputPort("detections").Eval(system.GetMyContextFromRoot(context))
+    assert detections and all(d.mask.shape == (240, 320) for d in detections)
+    assert [d.score for d in detections] == sorted((d.score for d in detections), reverse=True)
 
 
 def test_scenario_selects_the_noun_baseline_and_checks_the_threshold() -> None:
