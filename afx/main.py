@@ -9,6 +9,7 @@ from afx import decompose_command
 from afx import map_command
 from afx import report_command, sweep_command
 from afx import evaluate as evaluate_command
+from afx import predict as predict_command
 from afx import train as train_command
 
 app = typer.Typer(
@@ -23,6 +24,7 @@ app.command("map")(map_command.map_scenario)
 app.command("sweep")(sweep_command.sweep)
 app.command("report")(report_command.report)
 app.command("evaluate")(evaluate_command.evaluate)
+app.command("predict")(predict_command.predict)
 app.command("train")(train_command.train)
 app.add_typer(dataset_command.app, name="dataset")
 app.add_typer(kb_command.app, name="kb")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -267,3 +268,61 @@ def test_single_instance_pools_are_only_allowed_without_scmo_or_mcmo(tmp_path: P
     config = load_dataset_config(REPO / "assets" / "datasets" / "simaff_three_candidates.yaml")
     assert config.max_instances == 1 and config.require_visible_distractors
     assert {k for k, v in config.split_ratios.items() if v > 0} == {"test"}
+
+
+@pytest.fixture(scope="module")
+def random_checkpoint(tmp_path_factory) -> Path:
+    """A small untrained Afford-X: the real inference path, whatever its figures."""
+    import torch
+
+    from perception.affordx.checkpoint import Checkpoint, save_checkpoint
+    from perception.affordx.config import ModelConfig
+    from perception.affordx.model import AffordXNet
+
+    config = ModelConfig(d_model=32, heads=2, ffn=64, encoder_layers=1, decoder_layers=1, queries=6,
+                         contrastive_dim=16, mask_dim=16, input_width=160, input_height=120)
+    torch.manual_seed(0)
+    path, _ = save_checkpoint(tmp_path_factory.mktemp("ckpt") / "random.safetensors",
+                              Checkpoint(config, AffordXNet(config).state_dict(), {}))
+    return path
+
+
+def test_cli_evaluates_a_checkpoint(dataset: Path, random_checkpoint: Path, tmp_path: Path) -> None:
+    out, pred = tmp_path / "eval.json", tmp_path / "pred.json"
+    result = CliRunner().invoke(app, ["evaluate", "--checkpoint", str(random_checkpoint), "--data",
+                                      str(dataset), "--json", str(out), "--predictions", str(pred),
+                                      "--limit", "10", "-q"])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(out.read_text())
+    assert figures["backend"] == "affordx" and figures["images"] == 10
+    entries = json.loads(pred.read_text())
+    assert len(entries) == figures["detections"] > 0
+    assert {e["image_id"] for e in entries} <= set(range(10))
+    assert 0.0 <= figures["map50_mask"] <= 100.0
+    broken = tmp_path / "broken.safetensors"
+    broken.write_bytes(b"not a checkpoint")
+    (tmp_path / "broken.json").write_text("{}")
+    result = CliRunner().invoke(app, ["evaluate", "--checkpoint", str(broken), "--data", str(dataset),
+                                      "--json", str(out)])
+    assert result.exit_code == 2 and "broken" in result.output
+    assert len(result.output.strip().splitlines()) == 1
+
+
+def test_cli_predict_writes_an_overlay(random_checkpoint: Path, tmp_path: Path) -> None:
+    image = tmp_path / "scene.png"
+    Image.fromarray(np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8)).save(image)
+    out = tmp_path / "overlay.png"
+    runner = CliRunner()
+    result = runner.invoke(app, ["predict", "--checkpoint", str(random_checkpoint), str(image),
+                                 "drink water with something", "--out", str(out), "--threshold", "0"])
+    assert result.exit_code == 0, result.output
+    overlay = np.array(Image.open(out))
+    # Upscaled to >= 640 px wide with a banner on top; every detection drawn at threshold 0.
+    assert overlay.shape[1] == 640 and overlay.shape[0] > 480
+    assert re.search(r"(\d+) of \1 detections >= 0.00", result.output)
+    result = runner.invoke(app, ["predict", "--checkpoint", str(tmp_path / "none.safetensors"),
+                                 str(image), "drink water with something"])
+    assert result.exit_code == 2 and "no such checkpoint" in result.output
+    result = runner.invoke(app, ["predict", "--checkpoint", str(random_checkpoint), str(tmp_path / "x.png"),
+                                 "drink water with something"])
+    assert result.exit_code == 2 and "no such image" in result.output
