@@ -38,7 +38,7 @@ class Oracle(LabelReader):
     mugs, or tied categories) score the same and are ordered by visible area, larger first.
     """
 
-    knowledge_base: KnowledgeBase = field(default_factory=load_knowledge_base)
+    knowledge_base: KnowledgeBase = field(default_factory=load_knowledge_base, repr=False)
     score_threshold: float = DEFAULT_SCORE_THRESHOLD
     name: str = "oracle"
 

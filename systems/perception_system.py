@@ -14,7 +14,13 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import AbstractParameterIndex, Context, LeafSystem
+from pydrake.systems.framework import (
+    AbstractParameterIndex,
+    Context,
+    Diagram,
+    DiagramBuilder,
+    LeafSystem,
+)
 from pydrake.systems.sensors import ImageLabel16I, ImageRgba8U
 
 from perception.affordance import AffordanceBackend, Detection
@@ -155,3 +161,20 @@ class AffordancePerceptionSystem(LeafSystem):
             self._last_key = key
             self.predictions += 1
         output.set_value(list(self._last))
+
+
+def add_perception(builder: DiagramBuilder, station_diagram: Diagram, backend: AffordanceBackend,
+                   *, camera: str = "head", name: str = "perception",
+                   task: str = "") -> AffordancePerceptionSystem:
+    """Add a perception system beside a built station and feed it ``camera``'s images.
+
+    The label image is connected only for backends that read it; the ``task`` input is left
+    free (connect it, or use :meth:`AffordancePerceptionSystem.set_task`).
+    """
+    system = builder.AddNamedSystem(name, AffordancePerceptionSystem(backend, task))
+    builder.Connect(station_diagram.GetOutputPort(f"{camera}.rgb_image"),
+                    system.GetInputPort("rgb_image"))
+    if reads_labels(backend):
+        builder.Connect(station_diagram.GetOutputPort(f"{camera}.label_image"),
+                        system.GetInputPort("label_image"))
+    return system

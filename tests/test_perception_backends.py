@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource
 from pydrake.systems.sensors import ImageRgba8U
@@ -25,6 +26,7 @@ from systems import ScenarioError, load_scenario
 from systems.layout import resolve_layout
 from systems.perception_system import (
     AffordancePerceptionSystem,
+    add_perception,
     label_categories,
     make_backend,
 )
@@ -251,18 +253,13 @@ def desk_diagram(encoder):
     builder = DiagramBuilder()
     builder.AddNamedSystem("station", station.diagram)
     categories = label_categories(station.labels)
-    oracle = builder.AddNamedSystem(
-        "oracle", AffordancePerceptionSystem(make_backend(OraclePerception(), categories)))
+    oracle = add_perception(builder, station.diagram,
+                            make_backend(OraclePerception(), categories), name="oracle")
     noun_backend = make_backend(NounPerception(), categories)
     noun_backend.encoder = encoder
-    noun = builder.AddNamedSystem("noun", AffordancePerceptionSystem(noun_backend))
+    noun = add_perception(builder, station.diagram, noun_backend, name="noun")
     task = builder.AddNamedSystem("task", ConstantValueSource(AbstractValue.Make(
         "carry a laptop with something")))
-    for system in (oracle, noun):
-        builder.Connect(station.diagram.GetOutputPort("head.rgb_image"),
-                        system.GetInputPort("rgb_image"))
-        builder.Connect(station.diagram.GetOutputPort("head.label_image"),
-                        system.GetInputPort("label_image"))
     builder.Connect(task.get_output_port(), noun.GetInputPort("task"))
     diagram = builder.Build()
     return diagram, diagram.CreateDefaultContext(), oracle, noun
@@ -321,3 +318,13 @@ def test_perception_system_needs_the_label_image_for_the_oracle(kb) -> None:
     diagram.GetInputPort("rgb").FixValue(context, ImageRgba8U(8, 6))
     with pytest.raises(RuntimeError, match="label_image"):
         system.GetOutputPort("detections").Eval(system.GetMyContextFromRoot(context))
+
+
+def test_perception_system_reads_frames_while_simulating(desk_diagram) -> None:
+    diagram, context, oracle, _ = desk_diagram
+    simulator = Simulator(diagram, context)
+    simulator.AdvanceTo(context.get_time() + 0.05)
+    oracle_context = oracle.GetMyContextFromRoot(simulator.get_context())
+    oracle.set_task(oracle_context, "stream video with something")
+    assert [d.category for d in oracle.GetOutputPort("detections").Eval(oracle_context)] == [
+        "laptop"]
