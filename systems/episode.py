@@ -44,6 +44,8 @@ class EpisodeResult:
     # The executor's goal outcome (systems.outcomes.GoalOutcome.to_json(); "stopped_at"
     # names the sub-task a failed run stopped in); empty when no executor ran.
     goal: dict = field(default_factory=dict)
+    # Joints, layout and replay files written by systems/replay.py (name -> file).
+    recorded: dict[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -87,6 +89,17 @@ def write_labels(run: RunDirectory, station: Station) -> None:
     run.write_json("labels.json", {str(k): asdict(v) for k, v in sorted(station.labels.items())})
 
 
+def _save_recording(run: RunDirectory, station: Station, simulator: Simulator | None,
+                    scenario: Scenario) -> dict[str, str]:
+    """Joints, layout and replay files; a failure here is an event, never a lost run."""
+    try:
+        context = simulator.get_context() if simulator is not None else None
+        return station.recording.save(run, context, station.layout, scenario.room)
+    except Exception as error:
+        run.event("error", error=f"recording not saved: {type(error).__name__}: {error}")
+        return {}
+
+
 def run_episode(
     scenario: Scenario,
     out_dir: Path,
@@ -105,6 +118,7 @@ def run_episode(
     started = time.perf_counter()
     result = EpisodeResult("failed", 0.0, 0.0, 0.0, 0.0, 0, objects=len(layout.objects))
     station: Station | None = None
+    simulator: Simulator | None = None
     executor: Executor | None = None
     try:
         executes = runs_executor(scenario)  # frames then render on demand, not at fps
@@ -113,6 +127,7 @@ def run_episode(
         write_labels(run, station)
         simulator = Simulator(station.diagram)
         ApplySimulatorConfig(scenario.simulator_config, simulator)
+        station.recording.start()
         simulator.Initialize()
         result.build_time_s = time.perf_counter() - started
         run.event("station_built", build_time_s=result.build_time_s, objects=len(layout.objects))
@@ -139,6 +154,8 @@ def run_episode(
         run.event("error", error=result.error, traceback=traceback.format_exc(limit=8))
     finally:
         saver.flush()
+        if station is not None and station.recording is not None:
+            result.recorded = _save_recording(run, station, simulator, scenario)
         if result.wall_time_s > 0:
             result.real_time_factor = result.sim_time_s / result.wall_time_s
         if station is not None:

@@ -38,6 +38,7 @@ from perception.objects import ObjectSpec
 from systems.layout import Layout, object_spec
 from systems.object_assets import object_sdf_path
 from systems.robot import GravityCompensation, RobotHandles, add_robot, command_vector
+from systems.replay import EpisodeRecording, add_recording
 from systems.robot import mount_transform, set_default_positions
 from systems.scenario import JointKnot, RoomConfig, Scenario
 
@@ -75,6 +76,8 @@ class Station:
     attachment: Attachment | None = None
 
     camera_configs: dict[str, CameraConfig] = field(default_factory=dict)
+    # Joint logs and the optional Meshcat replay (systems/replay.py).
+    recording: EpisodeRecording | None = None
 
     def object_body(self, name: str):
         return self.plant.GetBodyByName("body", self.object_instances[name])
@@ -263,8 +266,10 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
                                               FrameRecorder(name, config, frame_sink))
             connect_recorder(builder, sensor, recorder)
             recorders[name] = recorder
+    recording = add_recording(builder, plant, scene_graph, list(handles.instances),
+                              scenario.output, scenario.room)
     diagram = builder.Build()
     return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, robot=handles,
                    layout=layout, labels=labels, object_instances=object_instances,
                    recorders=recorders, camera_configs=dict(scenario.cameras),
-                   commands=commands, attachment=attachment)
+                   commands=commands, attachment=attachment, recording=recording)

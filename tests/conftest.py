@@ -8,7 +8,14 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-SCENARIOS = sorted((REPO / "scenarios").glob("*.yaml"))
+
+def _is_sweep(path: Path) -> bool:
+    """Sweep files (afx sweep) sit beside the scenarios; they have top-level axes."""
+    return any(line.startswith("axes:") for line in path.read_text().splitlines())
+
+
+SCENARIOS = sorted(p for p in (REPO / "scenarios").glob("*.yaml") if not _is_sweep(p))
+SWEEP_FILES = sorted(p for p in (REPO / "scenarios").glob("*.yaml") if _is_sweep(p))
 
 
 @pytest.fixture(scope="session", autouse=True)
