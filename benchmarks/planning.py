@@ -50,7 +50,7 @@ from planning.arm_motion import (  # noqa: E402
     time_segments,
 )
 from planning.failures import PlanningFailure  # noqa: E402
-from planning.grasp import plan_grasps  # noqa: E402
+from planning.grasp import UnreachableGrasps, alternative_standoffs, plan_grasps  # noqa: E402
 from planning.navigation import (  # noqa: E402
     ARM_MOUNT_XY,
     ROBOT_FOOTPRINT,
@@ -91,6 +91,9 @@ CLUTTER_SHADOW = 0.10
 # Table-top space the camera did not see to be free (outside its view, hidden behind
 # objects or the robot's own arm) counts as occupied up to this height above the top.
 UNSEEN_HEIGHT = 0.3
+# Standoff poses tried per problem: where no grasp is found from the first, the robot drives
+# to another (alternative_standoffs) and looks again, as the executor does.
+MAX_VIEWS = 3
 
 
 @dataclass
@@ -118,6 +121,7 @@ class ProblemResult:
     max_violation: float = 0.0
     grasp_width: float = 0.0
     fits_gripper: bool = False  # ground truth: narrow and tall enough to pinch from a table
+    views: int = 0  # standoff poses the target was seen and grasps planned from
 
 
 # ---------------------------------------------------------------------------- problems
@@ -239,76 +243,55 @@ def run_problem(index: int, seed: int) -> ProblemResult:
                 result.max_violation = max(result.max_violation, timed.limit_violation)
                 result.base_collision_free = _base_free_truth(timed.trajectory, furniture)
 
-    # -- perception: one head-camera frame with the robot at the standoff pose
-    x, y, yaw = standoff
-    head = np.array([x + math.cos(yaw) * HEAD_X, y + math.sin(yaw) * HEAD_X])
-    tilt = math.degrees(math.atan2(HEAD_HEIGHT - (target.xyz[2] + 0.5 * target.height),
-                                   float(np.linalg.norm(np.asarray(target.xyz[:2]) - head))))
-    tilt = float(np.clip(tilt, -29.0, 74.0))
-    scenario.robot.base_xy = [float(x), float(y)]
-    scenario.robot.base_yaw_deg = math.degrees(yaw)
-    scenario.robot.head_tilt_deg = tilt
-    tic = time.perf_counter()
-    station = build_station(scenario, layout)
-    context = station.diagram.CreateDefaultContext()
-    sensor = station.diagram.GetSubsystemByName("camera_head")
-    sensor_context = sensor.GetMyContextFromRoot(context)
-    depth = np.array(sensor.depth_image_32F_output_port().Eval(sensor_context).data)[..., 0]
-    label = np.array(sensor.label_image_output_port().Eval(sensor_context).data)[..., 0]
-    X_WC = station.camera_pose("head", station.plant.GetMyContextFromRoot(context))
-    intrinsics = camera_intrinsics(station.camera_configs["head"])
-    result.times["render"] = time.perf_counter() - tic
-    target_label = int(station.object_body(target.name).index())
-    robot_labels = [k for k, info in station.labels.items() if info.kind == "robot"]
-    viewpoint = X_WC.translation()
-    object_depth = np.where(label == target_label, depth, np.inf)
-    object_cloud = depth_to_cloud(object_depth, intrinsics).transformed(X_WC.GetAsMatrix4())
-    scene_depth = np.where((label == target_label) | np.isin(label, robot_labels), np.inf, depth)
-    scene_cloud = depth_to_cloud(scene_depth, intrinsics, stride=2).transformed(X_WC.GetAsMatrix4())
-    object_points = object_cloud.points
-    result.target_points = len(object_points)
-    if len(object_points) < MIN_TARGET_POINTS:
-        result.outcome = "not_visible"
-        result.reason = f"{len(object_points)} target pixels"
-        return result
-    centre = object_points.mean(axis=0)
-    near = np.linalg.norm(scene_cloud.points[:, :2] - centre[:2], axis=1) < 0.9
-    scene_points = scene_cloud.points[near]
-
-    # -- planning on what was seen
-    tic = time.perf_counter()
-    table = max((b for b in furniture if b.name.startswith("table")), key=lambda b: b.top)
-    view = DepthView(depth, intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy,
-                     X_WC.GetAsMatrix4())
-    radius = float(np.max(np.linalg.norm(object_points[:, :2] - centre[:2], axis=1)))
-    hidden = view.unknown_above(table, UNSEEN_HEIGHT, keep_out=(centre, radius + 0.08))
-    clutter = cloud_to_boxes(np.vstack([scene_points, hidden]), 0.02, known=known,
-                             viewpoint=viewpoint, shadow_depth=CLUTTER_SHADOW, name="clutter")
-    target_boxes = cloud_to_boxes(object_points, 0.02, known=known, known_margin=0.003,
-                                  viewpoint=viewpoint, shadow_depth=0.02, name="target")
-    placement = RobotPlacement.mobile(x, y, yaw, math.radians(tilt))
-    scene = PlanningScene(placement, known, clutter, target_boxes)
-    result.times["scene"] = time.perf_counter() - tic
-    prng = np.random.default_rng(seed + 1)
-    tic = time.perf_counter()
-    # The grasp planner sees the same obstacles as the arm: furniture, clutter, unseen space.
-    grasps = plan_grasps(object_points, scene_points, viewpoint=viewpoint,
-                         furniture=known + clutter,
-                         support_z=table.top, scene=scene, q_seed=STOW, rng=prng)
-    result.times["grasp"] = time.perf_counter() - tic
+    # -- perception and grasp planning from the standoff pose; where no grasp is found
+    # the robot moves on to another standoff (as the executor would) and looks again.
+    views = [standoff]
+    position = standoff
+    attempt: _View | None = None
+    while views:
+        pose = views.pop(0)
+        if attempt is not None:  # drive there from where it stands
+            if not _drive(result, planner, position, pose, furniture):
+                continue
+            position = pose
+        view = _perceive(result, scenario, layout, target, pose, furniture, known, seed)
+        if attempt is None and len(view.object_points) < MIN_TARGET_POINTS:
+            result.target_points = len(view.object_points)
+            result.outcome = "not_visible"
+            result.reason = f"{len(view.object_points)} target pixels"
+            return result
+        first = attempt is None
+        attempt = view
+        result.views += 1
+        if first:
+            result.target_points = len(view.object_points)
+        if len(view.object_points) < MIN_TARGET_POINTS:
+            continue
+        if not isinstance(view.grasps, PlanningFailure):
+            break
+        if first:
+            candidates = view.grasps.grasps if isinstance(view.grasps, UnreachableGrasps) else ()
+            views = alternative_standoffs(planner, target.xyz[:2], pose, grasps=candidates,
+                                          distance=GRASP_REACH, count=MAX_VIEWS - 1)
+    view = attempt
+    grasps = view.grasps
     if isinstance(grasps, PlanningFailure):
         result.outcome, result.reason = "no_grasp", grasps.reason
         return result
     result.grasp_found = True
     result.times["grasp_ik"] = grasps.seconds.get("ik", 0.0)
+    x, y, yaw = view.pose
+    scene, table = view.scene, view.table
+    object_points, centre = view.object_points, view.object_points.mean(axis=0)
     mount = np.array([x + math.cos(yaw) * ARM_MOUNT_XY[0] - math.sin(yaw) * ARM_MOUNT_XY[1],
                       y + math.sin(yaw) * ARM_MOUNT_XY[0] + math.cos(yaw) * ARM_MOUNT_XY[1]])
-    on_table = np.vstack([scene_points, object_points, hidden])  # place where seen free
+    on_table = np.vstack([view.scene_points, object_points, view.hidden])  # place where free
     on_table = on_table[on_table[:, 2] > table.top + 0.01]
-    place = choose_place_point(table, mount, occupied_xy=on_table, clearance=radius + 0.04,
+    place = choose_place_point(table, mount, occupied_xy=on_table, clearance=view.radius + 0.04,
                                avoid_xy=centre[:2])
     if isinstance(place, PlanningFailure):  # the table is full: put it back where it was
         place = centre[:2]
+    prng = np.random.default_rng(seed + 2)
     tic = time.perf_counter()
     plan = plan_pick_and_place(scene, STOW, grasps.grasps, object_points, place, table.top,
                                support_z=table.top, rng=prng)
@@ -327,15 +310,115 @@ def run_problem(index: int, seed: int) -> ProblemResult:
     if isinstance(timed, PlanningFailure):
         result.outcome, result.reason = "timing", timed.reason
         return result
-    result.toppra_s = [t.solve_seconds for t in timed]
+    result.toppra_s += [t.solve_seconds for t in timed]
     result.max_violation = max([result.max_violation] + [t.limit_violation for t in timed])
 
     # -- the truth: dense check of every trajectory against the true geometry
     tic = time.perf_counter()
-    _truth_check(result, plan, layout, target, known, placement, table.top)
+    _truth_check(result, plan, layout, target, known, view.placement, table.top)
     result.times["truth_check"] = time.perf_counter() - tic
     result.outcome = "ok"
     return result
+
+
+@dataclass
+class _View:
+    """What the robot saw from one base pose and the grasps it planned on that."""
+
+    pose: np.ndarray
+    placement: RobotPlacement
+    object_points: np.ndarray
+    scene_points: np.ndarray
+    hidden: np.ndarray
+    radius: float
+    table: ObstacleBox
+    scene: PlanningScene | None = None
+    grasps: object = None  # GraspPlan | PlanningFailure
+
+
+def _add_time(result: ProblemResult, key: str, seconds: float) -> None:
+    result.times[key] = result.times.get(key, 0.0) + seconds
+
+
+def _drive(result: ProblemResult, planner: BasePlanner, start: np.ndarray, goal: np.ndarray,
+           furniture: list[ObstacleBox]) -> bool:
+    """Plan, time and truth-check a base move between standoff poses; whether it worked."""
+    tic = time.perf_counter()
+    path = planner.plan(start, goal)
+    _add_time(result, "base_astar", time.perf_counter() - tic)
+    if isinstance(path, PlanningFailure):
+        return False
+    timed = time_base_path(planner, path)
+    if isinstance(timed, PlanningFailure):
+        return False
+    result.toppra_s.append(timed.solve_seconds)
+    result.max_violation = max(result.max_violation, timed.limit_violation)
+    free = _base_free_truth(timed.trajectory, furniture)
+    result.base_collision_free = free and result.base_collision_free is not False
+    return True
+
+
+def _perceive(result: ProblemResult, scenario, layout: Layout, target, pose: np.ndarray,
+              furniture: list[ObstacleBox], known: list[ObstacleBox], seed: int) -> _View:
+    """Render one head-camera frame at ``pose``, build the planning scene from it and plan
+    grasps (times add up over the views of a problem)."""
+    x, y, yaw = pose
+    head = np.array([x + math.cos(yaw) * HEAD_X, y + math.sin(yaw) * HEAD_X])
+    tilt = math.degrees(math.atan2(HEAD_HEIGHT - (target.xyz[2] + 0.5 * target.height),
+                                   float(np.linalg.norm(np.asarray(target.xyz[:2]) - head))))
+    tilt = float(np.clip(tilt, -29.0, 74.0))
+    scenario.robot.base_xy = [float(x), float(y)]
+    scenario.robot.base_yaw_deg = math.degrees(yaw)
+    scenario.robot.head_tilt_deg = tilt
+    tic = time.perf_counter()
+    station = build_station(scenario, layout)
+    context = station.diagram.CreateDefaultContext()
+    sensor = station.diagram.GetSubsystemByName("camera_head")
+    sensor_context = sensor.GetMyContextFromRoot(context)
+    depth = np.array(sensor.depth_image_32F_output_port().Eval(sensor_context).data)[..., 0]
+    label = np.array(sensor.label_image_output_port().Eval(sensor_context).data)[..., 0]
+    X_WC = station.camera_pose("head", station.plant.GetMyContextFromRoot(context))
+    intrinsics = camera_intrinsics(station.camera_configs["head"])
+    _add_time(result, "render", time.perf_counter() - tic)
+    target_label = int(station.object_body(target.name).index())
+    robot_labels = [k for k, info in station.labels.items() if info.kind == "robot"]
+    viewpoint = X_WC.translation()
+    object_depth = np.where(label == target_label, depth, np.inf)
+    object_cloud = depth_to_cloud(object_depth, intrinsics).transformed(X_WC.GetAsMatrix4())
+    scene_depth = np.where((label == target_label) | np.isin(label, robot_labels), np.inf, depth)
+    scene_cloud = depth_to_cloud(scene_depth, intrinsics, stride=2).transformed(X_WC.GetAsMatrix4())
+    object_points = object_cloud.points
+    table = max((b for b in furniture if b.name.startswith("table")), key=lambda b: b.top)
+    placement = RobotPlacement.mobile(x, y, yaw, math.radians(tilt))
+    view = _View(np.asarray(pose, dtype=float), placement, object_points, np.zeros((0, 3)),
+                 np.zeros((0, 3)), 0.0, table)
+    if len(object_points) < MIN_TARGET_POINTS:
+        return view
+    centre = object_points.mean(axis=0)
+    near = np.linalg.norm(scene_cloud.points[:, :2] - centre[:2], axis=1) < 0.9
+    view.scene_points = scene_points = scene_cloud.points[near]
+
+    # -- planning on what was seen
+    tic = time.perf_counter()
+    depth_view = DepthView(depth, intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy,
+                           X_WC.GetAsMatrix4())
+    view.radius = float(np.max(np.linalg.norm(object_points[:, :2] - centre[:2], axis=1)))
+    view.hidden = depth_view.unknown_above(table, UNSEEN_HEIGHT,
+                                           keep_out=(centre, view.radius + 0.08))
+    clutter = cloud_to_boxes(np.vstack([scene_points, view.hidden]), 0.02, known=known,
+                             viewpoint=viewpoint, shadow_depth=CLUTTER_SHADOW, name="clutter")
+    target_boxes = cloud_to_boxes(object_points, 0.02, known=known, known_margin=0.003,
+                                  viewpoint=viewpoint, shadow_depth=0.02, name="target")
+    view.scene = PlanningScene(placement, known, clutter, target_boxes)
+    _add_time(result, "scene", time.perf_counter() - tic)
+    prng = np.random.default_rng(seed + 1 + 7919 * result.views)
+    tic = time.perf_counter()
+    # The grasp planner sees the same obstacles as the arm: furniture, clutter, unseen space.
+    view.grasps = plan_grasps(object_points, scene_points, viewpoint=viewpoint,
+                              furniture=known + clutter, support_z=table.top, scene=view.scene,
+                              q_seed=STOW, rng=prng)
+    _add_time(result, "grasp", time.perf_counter() - tic)
+    return view
 
 
 def _fits_gripper(placed) -> bool:
@@ -439,6 +522,12 @@ def summarize(results: list[ProblemResult]) -> dict:
         "grasp_found_rate": len(grasped) / max(1, len(reachable)),
         "reachable_fitting": len(fitting),
         "grasp_found_rate_fitting": sum(r.grasp_found for r in fitting) / max(1, len(fitting)),
+        "grasp_found_first_view_fitting": (sum(r.grasp_found and r.views == 1 for r in fitting)
+                                           / max(1, len(fitting))),
+        "views_per_reachable": {str(k): sum(r.views == k for r in reachable)
+                                for k in range(1, MAX_VIEWS + 1)},
+        "missed_fitting": [f"seed {r.seed} {r.category}/{r.variant}: {r.reason}"
+                           for r in fitting if not r.grasp_found],
         "ik_success_rate": sum(r.ik_ok for r in grasped) / max(1, len(grasped)),
         "arm_planned_rate": len(planned) / max(1, len(grasped)),
         "trajectories": trajectories,
@@ -461,7 +550,9 @@ def _print(summary: dict) -> None:
     print(f"problems {summary['problems']}  outcomes {summary['outcomes']}")
     print(f"reachable and visible targets: {summary['reachable_visible']}")
     print(f"grasp found for targets that fit the gripper: "
-          f"{summary['grasp_found_rate_fitting']:.1%} of {summary['reachable_fitting']}")
+          f"{summary['grasp_found_rate_fitting']:.1%} of {summary['reachable_fitting']} "
+          f"(from the first standoff {summary['grasp_found_first_view_fitting']:.1%}; "
+          f"standoffs used {summary['views_per_reachable']})")
     print(f"grasp found: {summary['grasp_found_rate']:.1%}   IK success: "
           f"{summary['ik_success_rate']:.1%}   arm planned: {summary['arm_planned_rate']:.1%}")
     print(f"trajectories collision-free (true geometry): {summary['trajectories_collision_free']}"
@@ -477,22 +568,33 @@ def _print(summary: dict) -> None:
         if s["n"]:
             print(f"{name:16s} {s['n']:4d} {s['median']:8.3f} {s['p95']:7.3f}")
     print("grasp found by category:", summary["grasp_found_by_category"])
+    for line in summary["missed_fitting"]:
+        print("  missed (fits the gripper):", line)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0, help="seed of the first problem")
+    parser.add_argument("--seeds", type=str, default=None,
+                        help="comma-separated problem seeds to run instead (e.g. failures)")
     parser.add_argument("--json", type=Path, default=None, help="write results here")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args()
     logging.getLogger("drake").setLevel(logging.WARNING)  # one context line per scene
     if args.problems < 1:
         parser.error("--problems must be >= 1")
+    seeds = list(range(args.seed, args.seed + args.problems))
+    if args.seeds is not None:
+        try:
+            seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
+        except ValueError:
+            parser.error(f"--seeds: not a comma-separated list of integers: {args.seeds!r}")
+        if not seeds:
+            parser.error("--seeds: no seed given")
     results: list[ProblemResult] = []
     started = time.perf_counter()
-    for index in range(args.problems):
-        seed = args.seed + index
+    for index, seed in enumerate(seeds):
         try:
             result = run_problem(index, seed)
         except Exception as error:  # a crash is a result too: record it and go on
@@ -503,8 +605,8 @@ def main() -> None:
         results.append(result)
         if not args.quiet:
             total = sum(result.times.values())
-            print(f"[{index + 1}/{args.problems}] seed {seed} {result.category}: {result.outcome}"
-                  f" {result.reason[:90]} ({total:.1f} s)", flush=True)
+            print(f"[{index + 1}/{len(seeds)}] seed {seed} {result.category}: {result.outcome}"
+                  f" {result.reason[:90]} views {result.views} ({total:.1f} s)", flush=True)
     summary = summarize(results)
     summary["wall_time_s"] = time.perf_counter() - started
     _print(summary)

@@ -34,6 +34,7 @@ from scipy.spatial import ConvexHull, QhullError, cKDTree
 from perception.pointcloud import PointCloud, estimate_normals, voxel_downsample
 from planning.failures import PlanningFailure
 from planning.ik import IkConfig, solve_ik, translated
+from planning.navigation import ARM_MOUNT_XY, BasePlanner
 from planning.obstacles import ObstacleBox, boxes_overlap
 from planning.robot_model import GRIPPER, GripperGeometry
 from planning.scene import PlanningScene
@@ -71,6 +72,9 @@ class GraspConfig:
     finger_margin: float = 0.003  # m, pads vs furniture
     palm_margin: float = 0.006  # m, palm and wrist vs furniture
     max_checked: int = 300  # candidates collision-checked, best first
+    # ... but at most this many in a row from one approach direction: the top-scored
+    # approach (from above) must not use up the budget where only a level grasp is free.
+    per_approach_block: int = 25
     max_free: int = 60  # stop collision checks once this many are free
     # m: object points this near the grasp form the hull of its solid (a table-top object
     # whole: parts such as a tray's two handles collide as one convex hull in simulation).
@@ -122,6 +126,15 @@ class GraspPlan:
     grasps: list[Grasp]
     counts: dict[str, int] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class UnreachableGrasps(PlanningFailure):
+    """``no_grasp`` from this base pose although collision-free grasps exist: they come back
+    (best first, without IK solutions) so that the executor can move the base and try
+    again; :func:`alternative_standoffs` turns them into base poses."""
+
+    grasps: tuple[Grasp, ...] = ()
 
 
 def _as_points(cloud: PointCloud | np.ndarray | None) -> np.ndarray:
@@ -207,12 +220,14 @@ def plan_grasps(
                np.array([float(np.linalg.norm(box.half)) for box in furniture]))
     hulls: dict = {}  # local hulls by 2 cm cell of the tool position
     free: list[Grasp] = []
-    for grasp in candidates[: config.max_checked]:
+    for grasp in _interleave_approaches(candidates, config.per_approach_block)[
+            : config.max_checked]:
         if _gripper_free(grasp, points, solid, scene_points, tree, furniture, spheres, hulls,
                          config, gripper):
             free.append(grasp)
             if len(free) >= config.max_free:
                 break
+    free.sort(key=lambda g: -g.score)
     counts["collision_free"] = len(free)
     t_collision = time.perf_counter()
     seconds = {"geometry": t_geometry - started, "collision": t_collision - t_geometry}
@@ -235,9 +250,94 @@ def plan_grasps(
     seconds["ik"] = time.perf_counter() - t_collision
     if not reachable:
         tried = min(len(free), config.max_ik_attempts)
-        return PlanningFailure("no_grasp", f"{len(free)} collision-free grasps, none of the "
-                                           f"best {tried} reachable by the arm")
+        return UnreachableGrasps("no_grasp", f"{len(free)} collision-free grasps, none of the "
+                                             f"best {tried} reachable by the arm",
+                                 tuple(free[:tried]))
     return GraspPlan(reachable, counts, seconds)
+
+
+def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
+                          current: Sequence[float], *, grasps: Sequence[Grasp] = (),
+                          distance: float = 0.5,
+                          reference_xy: Sequence[float] = ARM_MOUNT_XY,
+                          extra: Sequence[float] = (0.0, 0.05, 0.1, 0.15, 0.2),
+                          min_turn_deg: float = 40.0, min_shift: float = 0.1,
+                          count: int = 3) -> list[np.ndarray]:
+    """Other free base poses to grasp the target from, best first, after a grasp failed.
+
+    A real executor moves the base rather than give up. First, for each grasp that was
+    collision-free but out of reach (best first; see :class:`UnreachableGrasps`) and comes
+    from the side, poses facing along its approach with ``reference_xy`` (the arm's mount)
+    ``distance`` (then 0.1 m more, 0.1 m less) behind the grasp point: the arm then reaches
+    straight out along it. Then poses facing the target from other headings (a view round
+    occluders, onto another side of the object, with other unseen space), the smallest turn
+    first, ``distance`` (or, where blocked, ``distance + extra[k]``) from it; last, the
+    current heading from 0.1 m further and nearer. Every pose is on ``planner``'s lattice,
+    free, and turned ``min_turn_deg`` from ``current`` and the others (the grasp-facing and
+    nearer/further poses: or moved ``min_shift`` metres).
+    """
+    target = np.asarray(target_xy, dtype=float)[:2]
+    ref = np.asarray(reference_xy, dtype=float)
+    bins = planner.config.yaw_bins
+    min_turn = math.radians(min_turn_deg)
+
+    def turn(a: float, b: float) -> float:
+        return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
+
+    def free_pose(point: np.ndarray, h: int, more: float) -> np.ndarray | None:
+        yaw = (h % bins) * planner.bin_width
+        c, s = math.cos(yaw), math.sin(yaw)
+        offset = ref + [distance + more, 0.0]
+        base = point - np.array([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]])
+        row, col = planner.grid.cell(base)
+        if not planner.grid.inside(row, col):
+            return None
+        pose = np.array([*planner.grid.center(row, col), yaw])
+        return pose if planner.state_free(pose) and planner.pose_free(pose) else None
+
+    taken = [np.asarray(current, dtype=float)]
+    chosen: list[np.ndarray] = []
+
+    def take(pose: np.ndarray | None, shift: float = min_shift) -> bool:
+        if pose is None or len(chosen) >= count:
+            return False
+        if any(turn(pose[2], t[2]) < min_turn and np.linalg.norm(pose[:2] - t[:2]) < shift
+               for t in taken):
+            return False
+        taken.append(pose)
+        chosen.append(pose)
+        return True
+
+    for grasp in grasps:
+        side = np.array([grasp.approach[0], grasp.approach[1]])
+        if np.linalg.norm(side) < 0.3:  # from above: any heading, tried below
+            continue
+        h0 = int(round(math.atan2(side[1], side[0]) / planner.bin_width))
+        point = grasp.pose.translation()[:2]
+        any(take(free_pose(point, h, more)) for more in (0.0, 0.1, -0.1)
+            for h in (h0, h0 - 1, h0 + 1))
+    h_now = int(round(float(current[2]) / planner.bin_width))
+    order = sorted(range(bins), key=lambda h: turn(h * planner.bin_width, float(current[2])))
+    for h in order:
+        if turn(h * planner.bin_width, float(current[2])) >= min_turn:
+            any(take(free_pose(target, h, more), math.inf) for more in extra)
+    for more in (0.1, -0.1, 0.2):
+        take(free_pose(target, h_now, more))
+    return chosen
+
+
+def _interleave_approaches(candidates: list[Grasp], block: int) -> list[Grasp]:
+    """Candidates (best first) reordered in rounds: each round takes the next ``block``
+    best of every approach direction, rounds in score order, so that every direction gets
+    checked."""
+    rank: dict[tuple, int] = {}
+    keyed = []
+    for k, grasp in enumerate(candidates):
+        direction = tuple(np.round(grasp.approach * 4.0).astype(int))
+        n = rank.get(direction, 0)
+        rank[direction] = n + 1
+        keyed.append((n // block, k))
+    return [candidates[k] for _, k in sorted(keyed)]
 
 
 def _smallest_extent(points: np.ndarray) -> float:
@@ -374,7 +474,7 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     order = order[clear[order]]
     order = order[_first_per_cell(tcp[order], Rb[order])]
     grasps = []
-    for k in order[: 2 * config.max_checked]:
+    for k in order[: 4 * config.max_checked]:
         width = float(hi[k] - lo[k])
         (x_lo, z_lo), (x_hi, z_hi) = rows[k][6], rows[k][7]
         contacts = np.array([origin[b[k]] + Rb[k] @ [x_lo, lo[k], z_lo],
