@@ -78,6 +78,9 @@ class FurniturePiece:
     color: tuple[float, float, float, float]
     boxes: tuple[BoxPiece, ...]
     surfaces: tuple[Surface, ...]
+    # A user piece's SDFormat / URDF model, welded in place of the boxes (which then only
+    # approximate it for planning and mapping: one box per convex piece).
+    model_file: str = ""
 
     def surface(self, level: int) -> Surface:
         """The surface at a shelf level; -1 (or any level of a table) is the top."""
@@ -158,3 +161,19 @@ def rotated_half_extents(extents: np.ndarray, yaw: float) -> tuple[float, float]
     c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
     hx, hy = extents[0] / 2, extents[1] / 2
     return (c * hx + s * hy, s * hx + c * hy)
+
+
+def build_user_piece(config: FurnitureConfig, geometry) -> FurniturePiece:
+    """A user piece (``systems.user_assets.UserPieceGeometry``) as a FurniturePiece."""
+    yaw = math.radians(config.yaw_deg)
+    x, y = config.xy
+    surfaces: tuple[Surface, ...] = ()
+    if geometry.surface_half_size is not None:
+        surfaces = (Surface(config.name, 0, (x, y, config.surface_height), yaw,
+                            geometry.surface_half_size, math.inf),)
+    boxes = tuple(BoxPiece(name, center, size) for name, center, size in geometry.boxes)
+    return FurniturePiece(
+        name=config.name, kind=config.kind, xy=(x, y), yaw=yaw, size=geometry.size,
+        color=tuple(config.color) if config.color else (0.7, 0.7, 0.7, 1.0), boxes=boxes,
+        surfaces=surfaces, model_file=geometry.model_sdf,
+    )

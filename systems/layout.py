@@ -8,7 +8,8 @@ category is unknown, an object does not fit its surface, or a sample cannot be p
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 from functools import lru_cache
 
 import numpy as np
@@ -27,10 +28,17 @@ from systems.furniture import (
     FurniturePiece,
     Surface,
     build_piece,
+    build_user_piece,
     floor_surface,
     rotated_half_extents,
 )
 from systems.scenario import Scenario
+from systems.user_assets import (
+    category_warning,
+    furniture_geometry,
+    is_user_entry,
+    object_from_placement,
+)
 
 EDGE_MARGIN = 0.01  # metres kept free between an object and a surface edge
 GAP = 0.015  # metres kept free between two objects' footprint circles
@@ -52,6 +60,16 @@ class PlacedObject:
     yaw: float  # world heading, radians
     footprint_radius: float
     height: float
+    # A user object's spec (systems.user_assets); None for library objects, whose spec
+    # object_spec(category, variant, seed) regenerates.
+    user_spec: ObjectSpec | None = field(default=None, compare=False, repr=False)
+
+
+def placed_spec(placed: PlacedObject) -> ObjectSpec:
+    """The spec of a placed object, library or user."""
+    if placed.user_spec is not None:
+        return placed.user_spec
+    return object_spec(placed.category, placed.variant, placed.seed)
 
 
 @dataclass(frozen=True)
@@ -60,6 +78,8 @@ class Layout:
 
     furniture: tuple[FurniturePiece, ...]
     objects: tuple[PlacedObject, ...]
+    # Problems worth a user's attention that do not stop the run (one line each).
+    warnings: tuple[str, ...] = ()
 
     def piece(self, name: str) -> FurniturePiece:
         for piece in self.furniture:
@@ -107,14 +127,21 @@ def _fits_somewhere(surface: Surface, spec: ObjectSpec) -> bool:
 
 
 def _place(name: str, spec: ObjectSpec, surface: Surface, local_xy: tuple[float, float],
-           local_yaw: float) -> PlacedObject:
+           local_yaw: float, user: bool = False) -> PlacedObject:
     x, y = surface.to_world(local_xy)
     return PlacedObject(
         name=name, category=spec.category, variant=spec.variant, seed=spec.seed,
         held_out=spec.held_out, surface=surface.furniture, level=surface.level,
         xyz=(x, y, surface.center[2]), yaw=surface.yaw + local_yaw,
         footprint_radius=float(spec.footprint_radius), height=float(spec.extents[2]),
+        user_spec=spec if user else None,
     )
+
+
+def _knowledge_base():
+    from perception.knowledge import load_knowledge_base
+
+    return load_knowledge_base()
 
 
 def _check_category(category: str, source: str, path: str) -> None:
@@ -125,10 +152,19 @@ def _check_category(category: str, source: str, path: str) -> None:
         raise ScenarioError(source, path, f"unknown category {category!r} (known: {known})") from None
 
 
-def resolve_layout(scenario: Scenario, source: str) -> Layout:
-    """Resolve furniture and objects, or raise ScenarioError naming the offending field."""
+def resolve_layout(scenario: Scenario, source: str, cache_dir: Path | None = None) -> Layout:
+    """Resolve furniture and objects, or raise ScenarioError naming the offending field.
+
+    ``cache_dir`` is where user furniture meshes are decomposed (default: the object cache).
+    """
     pieces: list[FurniturePiece] = []
+    warnings: list[str] = []
     for i, config in enumerate(scenario.room.furniture):
+        if is_user_entry(config):
+            path = f"room.furniture[{i}]"
+            pieces.append(build_user_piece(config, furniture_geometry(config, source, path,
+                                                                      cache_dir)))
+            continue
         if config.kind not in FURNITURE_KINDS:
             known = ", ".join(FURNITURE_KINDS)
             raise ScenarioError(source, f"room.furniture[{i}].kind",
@@ -152,6 +188,9 @@ def resolve_layout(scenario: Scenario, source: str) -> Layout:
             return floor
         if on not in by_name:
             raise ScenarioError(source, path, f"no furniture named {on!r}")
+        if not by_name[on].surfaces:
+            raise ScenarioError(source, path, f"{on!r} has no surface (a user piece needs "
+                                "surface_height to carry objects)")
         try:
             return by_name[on].surface(level)
         except IndexError:
@@ -160,11 +199,18 @@ def resolve_layout(scenario: Scenario, source: str) -> Layout:
 
     for i, placement in enumerate(scenario.objects):
         path = f"objects[{i}]"
-        _check_category(placement.category, source, f"{path}.category")
-        count = num_variants(placement.category)
-        if not 0 <= placement.variant < count:
-            raise ScenarioError(source, f"{path}.variant",
-                                f"{placement.category} has variants 0..{count - 1}")
+        user = is_user_entry(placement)
+        if user:
+            spec = object_from_placement(placement, source, path)
+            warning = category_warning(placement.category, _knowledge_base())
+            if warning:
+                warnings.append(f"{source}: {path}.category: {warning}")
+        else:
+            _check_category(placement.category, source, f"{path}.category")
+            count = num_variants(placement.category)
+            if not 0 <= placement.variant < count:
+                raise ScenarioError(source, f"{path}.variant",
+                                    f"{placement.category} has variants 0..{count - 1}")
         if len(placement.xy) != 2:
             raise ScenarioError(source, f"{path}.xy", "must be [x, y]")
         name = placement.name or unique_name(placement.category)
@@ -172,7 +218,8 @@ def resolve_layout(scenario: Scenario, source: str) -> Layout:
             raise ScenarioError(source, f"{path}.name", f"duplicate object name {name!r}")
         surface = surface_of(placement.surface, placement.level, f"{path}.surface")
         seed = placement.seed if placement.seed is not None else int(rng.integers(0, 2**31 - 1))
-        spec = object_spec(placement.category, placement.variant, seed)
+        if not user:
+            spec = object_spec(placement.category, placement.variant, seed)
         local_xy = (float(placement.xy[0]), float(placement.xy[1]))
         local_yaw = math.radians(placement.yaw_deg)
         if surface is floor:  # floor coordinates are world coordinates
@@ -187,7 +234,7 @@ def resolve_layout(scenario: Scenario, source: str) -> Layout:
             raise ScenarioError(source, f"{path}.xy",
                                 f"{name} overlaps an object placed before it on {placement.surface!r}")
         occupancy.add(surface, local_xy, spec.footprint_radius)
-        placed.append(_place(name, spec, surface, local_xy, local_yaw))
+        placed.append(_place(name, spec, surface, local_xy, local_yaw, user))
         used_names.add(name)
 
     for i, sample in enumerate(scenario.sample_objects):
@@ -241,4 +288,4 @@ def resolve_layout(scenario: Scenario, source: str) -> Layout:
             occupancy.add(surface, local_xy, spec.footprint_radius)
             placed.append(_place(name, spec, surface, local_xy, local_yaw))
             used_names.add(name)
-    return Layout(furniture=tuple(pieces), objects=tuple(placed))
+    return Layout(furniture=tuple(pieces), objects=tuple(placed), warnings=tuple(warnings))

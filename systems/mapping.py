@@ -46,7 +46,7 @@ from perception.mapping.se2 import from_transform
 from perception.pointcloud import PointCloud
 from systems.cameras import CameraFrame, camera_intrinsics
 from systems.errors import ScenarioError
-from systems.layout import Layout, object_spec, resolve_layout
+from systems.layout import Layout, placed_spec, resolve_layout
 from systems.scenario import Scenario, SlamMapping
 from systems.station import Station, build_station
 
@@ -265,7 +265,7 @@ def true_footprints(scenario: Scenario, layout: Layout,
             y = piece.xy[1] + s * box.center[0] + c * box.center[1]
             result.append(Footprint((x, y), (box.size[0] / 2, box.size[1] / 2), piece.yaw))
     for placed in layout.objects:
-        spec = object_spec(placed.category, placed.variant, placed.seed)
+        spec = placed_spec(placed)
         if placed.xyz[2] > high or placed.xyz[2] + spec.extents[2] < low:
             continue
         result.append(Footprint((placed.xyz[0], placed.xyz[1]),

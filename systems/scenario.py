@@ -27,8 +27,32 @@ from systems.schema_check import SchemaMismatch, check, load_raw
 
 # --------------------------------------------------------------------------- world
 @dc.dataclass
-class FurnitureConfig:
-    """A piece of furniture standing on the floor; its top (and shelf boards) are surfaces."""
+class UserAssetFields:
+    """A user's own geometry instead of a library one (docs/user_assets.md).
+
+    ``mesh`` names an OBJ, STL, PLY or glTF/GLB file, ``model_file`` an SDFormat or URDF
+    file: a path (relative to the scenario file), or ``package://NAME/...`` for a Drake
+    package or an installed Python package such as ``pybullet_data``.
+    """
+
+    mesh: str = ""
+    model_file: str = ""
+    # Meshes only: size factor, the unit the file is written in (m, cm, mm), its up axis
+    # (z, or y as glTF and many scans), and collision geometry: coacd (approximate convex
+    # decomposition, cached by file hash) or hull (one convex hull).
+    scale: float = 1.0
+    units: str = "m"
+    up_axis: str = "z"
+    collision: str = "coacd"
+
+
+@dc.dataclass
+class FurnitureConfig(UserAssetFields):
+    """A piece of furniture standing on the floor; its top (and shelf boards) are surfaces.
+
+    With ``mesh`` or ``model_file`` the piece is a user's: a static obstacle, and a surface
+    objects can stand on when ``surface_height`` is given.
+    """
 
     name: str = ""
     # One of systems.furniture.FURNITURE_KINDS: table, desk, side_table, coffee_table,
@@ -41,6 +65,8 @@ class FurnitureConfig:
     size: list[float] = dc.field(default_factory=list)
     # RGBA in [0, 1]; empty means the kind's default colour.
     color: list[float] = dc.field(default_factory=list)
+    # User pieces: height of the top surface above the floor in metres (0 = no surface).
+    surface_height: float = 0.0
 
 
 @dc.dataclass
@@ -55,8 +81,12 @@ class RoomConfig:
 
 
 @dc.dataclass
-class ObjectPlacement:
-    """One object of the library placed by hand on a surface (or the floor)."""
+class ObjectPlacement(UserAssetFields):
+    """One object of the library placed by hand on a surface (or the floor).
+
+    With ``mesh`` or ``model_file`` it is a user's object and ``category`` names what it is
+    (for the knowledge base and the oracle); ``variant`` and ``seed`` do not apply.
+    """
 
     category: str = ""
     variant: int = 0
@@ -72,6 +102,15 @@ class ObjectPlacement:
     # Position on the surface in the furniture's frame (world frame for the floor), metres.
     xy: list[float] = dc.field(default_factory=lambda: [0.0, 0.0])
     yaw_deg: float = 0.0
+    # User meshes: mass in kg, or density in kg/m^3 (neither: 1000 kg/m^3 over the closed
+    # volume), friction (None: the library category's, else 0.6), RGBA colour (empty: the
+    # file's own) and the resting pose: auto (as authored when stable, else the most likely
+    # stable pose), stable or authored.
+    mass: float = 0.0
+    density: float = 0.0
+    friction: typing.Optional[float] = None
+    color: list[float] = dc.field(default_factory=list)
+    rest: str = "auto"
 
 
 @dc.dataclass
@@ -428,11 +467,22 @@ def load_scenario(
     for text_source, text in overrides:
         _parse_checked(text, text_source, None)
         result = _drake_load(text_source, data=text, defaults=result)
+    _absolute_asset_paths(result, Path(filename).parent if filename is not None else Path.cwd())
     source = str(filename) if filename is not None else "--scenario-text"
     if filename is not None and overrides:
         source += " (with " + ", ".join(s for s, _ in overrides) + ")"
     validate_scenario(result, source)
     return result
+
+
+def _absolute_asset_paths(scenario: Scenario, base: Path) -> None:
+    """User mesh / model paths relative to the scenario file become absolute, so the
+    resolved scenario a run writes still finds them; ``package://`` URIs stay as written."""
+    for entry in [*scenario.objects, *scenario.room.furniture]:
+        for name in ("mesh", "model_file"):
+            value = getattr(entry, name)
+            if value and "://" not in value:
+                setattr(entry, name, str((base / Path(value).expanduser()).resolve()))
 
 
 def dump_scenario(scenario: Scenario) -> str:

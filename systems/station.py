@@ -35,8 +35,9 @@ from systems.cameras import (
 from systems.errors import ScenarioError
 from systems.furniture import FurniturePiece
 from perception.objects import ObjectSpec
-from systems.layout import Layout, object_spec
+from systems.layout import Layout, placed_spec
 from systems.object_assets import object_sdf_path
+from systems.user_assets import ModelFileSpec, UserObjectSpec, user_model_sdf
 from systems.robot import GravityCompensation, RobotHandles, add_robot, command_vector
 from systems.replay import EpisodeRecording, add_recording
 from systems.robot import mount_transform, set_default_positions
@@ -80,7 +81,9 @@ class Station:
     recording: EpisodeRecording | None = None
 
     def object_body(self, name: str):
-        return self.plant.GetBodyByName("body", self.object_instances[name])
+        """The object's (only) body: ``body`` for library and mesh objects, the model's own
+        link for a user's model file."""
+        return self.plant.get_body(self.plant.GetBodyIndices(self.object_instances[name])[0])
 
     def camera_pose(self, name: str, plant_context: Context) -> RigidTransform:
         """World pose of a camera's optical frame (x right, y down, z forward) now."""
@@ -108,12 +111,23 @@ def add_room(plant: MultibodyPlant, room: RoomConfig) -> None:
                                         FURNITURE_FRICTION)
 
 
-def add_furniture(plant: MultibodyPlant, piece: FurniturePiece) -> int:
-    """A welded body per piece so that each piece has its own render label."""
+def add_furniture(plant: MultibodyPlant, piece: FurniturePiece,
+                  parser: Parser | None = None) -> int:
+    """A welded body per piece so that each piece has its own render label.
+
+    A user piece (``piece.model_file``) is parsed with ``parser`` and its first body
+    welded; its other bodies, if any, keep their own joints.
+    """
+    X_WF = RigidTransform(RollPitchYaw(0.0, 0.0, piece.yaw), [piece.xy[0], piece.xy[1], 0.0])
+    if piece.model_file:
+        instance = user_model_instance(plant, parser or Parser(plant), piece.model_file,
+                                       f"furniture_{piece.name}")
+        body = plant.get_body(plant.GetBodyIndices(instance)[0])
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WF)
+        return int(body.index())
     instance = plant.AddModelInstance(f"furniture_{piece.name}")
     body = plant.AddRigidBody(piece.name, instance,
                               SpatialInertia.SolidBoxWithMass(10.0, *piece.size))
-    X_WF = RigidTransform(RollPitchYaw(0.0, 0.0, piece.yaw), [piece.xy[0], piece.xy[1], 0.0])
     plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WF)
     for box in piece.boxes:
         X = RigidTransform(list(box.center))
@@ -125,9 +139,25 @@ def add_furniture(plant: MultibodyPlant, piece: FurniturePiece) -> int:
 def add_object_model(plant: MultibodyPlant, parser: Parser, spec: ObjectSpec, name: str,
                      cache_dir: Path | None = None):
     """A library object as a free body named ``name``; returns (model instance, body)."""
-    (instance,) = parser.AddModels(str(object_sdf_path(spec, cache_dir)))
+    if isinstance(spec, ModelFileSpec):
+        instance = user_model_instance(plant, parser, spec.model_file, name)
+        return instance, plant.get_body(plant.GetBodyIndices(instance)[0])
+    if isinstance(spec, UserObjectSpec):
+        path = user_model_sdf(spec, cache_dir)
+    else:
+        path = object_sdf_path(spec, cache_dir)
+    (instance,) = parser.AddModels(str(path))
     plant.RenameModelInstance(instance, name)
     return instance, plant.GetBodyByName("body", instance)
+
+
+def user_model_instance(plant: MultibodyPlant, parser: Parser, path: str, name: str):
+    """The one model instance a user's SDFormat / URDF file (or cached model) adds, as ``name``."""
+    instances = parser.AddModels(path)
+    if len(instances) != 1:
+        raise ValueError(f"{path}: holds {len(instances)} models; a scenario entry takes one")
+    plant.RenameModelInstance(instances[0], name)
+    return instances[0]
 
 
 def _robot_mount(scenario: Scenario, layout: Layout) -> RigidTransform:
@@ -220,7 +250,7 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
     if scenario.directives:
         ProcessModelDirectives(ModelDirectives(directives=scenario.directives), plant, parser)
     for piece in layout.furniture:
-        labels[add_furniture(plant, piece)] = LabelInfo("furniture", piece.name, piece.kind)
+        labels[add_furniture(plant, piece, parser)] = LabelInfo("furniture", piece.name, piece.kind)
 
     handles = add_robot(plant, scenario.robot.model, _robot_mount(scenario, layout))
     for instance in handles.instances:
@@ -229,10 +259,12 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
 
     object_instances: dict[str, ModelInstanceIndex] = {}
     for placed in layout.objects:
-        spec = object_spec(placed.category, placed.variant, placed.seed)
+        spec = placed_spec(placed)
         instance, body = add_object_model(plant, parser, spec, placed.name, cache_dir)
         X_WO = RigidTransform(RollPitchYaw(0.0, 0.0, placed.yaw),
                               [placed.xyz[0], placed.xyz[1], placed.xyz[2] + 1e-3])
+        if isinstance(spec, ModelFileSpec):  # the file's body frame is not at its bottom
+            X_WO = X_WO @ RigidTransform(list(spec.body_offset))
         plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
         object_instances[placed.name] = instance
         labels[int(body.index())] = LabelInfo("object", placed.name, placed.category,
