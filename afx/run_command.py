@@ -34,9 +34,11 @@ def run(
     console = Console(stderr=True, quiet=quiet)
     try:
         loaded = load_scenario(scenario, scenario_text=scenario_text, scenario_name=scenario_name)
-        layout = resolve_layout(loaded, str(scenario))
+        layout = resolve_layout(loaded, str(scenario), cache_dir)
     except ScenarioError as error:
         fail(str(error))
+    for warning in layout.warnings:
+        Console(stderr=True).print(f"warning: {warning}", markup=False, highlight=False)
 
     console.print(f"[bold]{scenario}[/]: {len(layout.objects)} objects, "
                   f"{len(layout.furniture)} furniture pieces, "

@@ -382,6 +382,32 @@ def _shape_points(shape) -> np.ndarray:
     return np.zeros((0, 3))
 
 
+def _obj_lacks_normals(path: Path) -> bool:
+    """Whether some face of an OBJ file names no vertex normal (Drake's renderer needs them)."""
+    try:
+        lines = path.read_text(errors="replace").splitlines()
+    except OSError:
+        return False  # Drake reports the unreadable file itself
+    for line in lines:
+        if line.startswith("f "):
+            for corner in line.split()[1:]:
+                fields = corner.split("/")
+                if len(fields) < 3 or not fields[2]:
+                    return True
+    return False
+
+
+def _check_visual(shape) -> None:
+    from pydrake.geometry import Mesh
+
+    if isinstance(shape, Mesh) and shape.extension() == ".obj" and shape.source().is_path():
+        path = Path(shape.source().path())
+        if _obj_lacks_normals(path):
+            raise UserMeshError(f"its mesh {path.name} has faces without vertex normals, which "
+                                "Drake's renderer needs: export it with normals, or name the "
+                                "mesh with mesh: so they are computed")
+
+
 def model_geometry(file: Path) -> tuple[list[str], np.ndarray, float]:
     """(body names, hull points of every geometry in the first body's frame at the default
     configuration, total mass) of a model file; UserMeshError if Drake cannot parse it."""
@@ -397,6 +423,12 @@ def model_geometry(file: Path) -> tuple[list[str], np.ndarray, float]:
     except Exception as error:  # Drake reports parse errors as RuntimeError / SystemExit text
         first = " ".join(str(error).split())[:300]
         raise UserMeshError(f"Drake cannot parse it: {first}") from None
+    world = plant.world_body().index()
+    for instance in instances:
+        for j in plant.GetJointIndices(instance):
+            if plant.get_joint(j).parent_body().index() == world:
+                raise UserMeshError("the model fixes itself to the world (a joint to link "
+                                    "'world'); remove it: the scenario places the model")
     plant.Finalize()
     bodies = [plant.get_body(i) for instance in instances for i in plant.GetBodyIndices(instance)]
     if not bodies:
@@ -417,6 +449,7 @@ def model_geometry(file: Path) -> tuple[list[str], np.ndarray, float]:
             from pydrake.geometry import Role
 
             for geometry in inspector.GetGeometries(frame_id, Role.kIllustration):
+                _check_visual(inspector.GetShape(geometry))
                 local = _shape_points(inspector.GetShape(geometry))
                 if len(local):
                     points.append((X_RB @ inspector.GetPoseInFrame(geometry)).multiply(local.T).T)

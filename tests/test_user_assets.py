@@ -252,3 +252,63 @@ def test_planner_grasps_the_mug_from_its_perceived_cloud(mug_station) -> None:
     surface, _ = trimesh.sample.sample_surface(true, 40000, seed=1)
     distance, _ = cKDTree(surface).query(grasp.contacts)
     assert np.all(distance < 0.006), distance
+
+
+def _free_table_urdf(tmp_path: Path) -> Path:
+    """pybullet_data's square table without its weld to the world (the scenario places
+    furniture), its top drawn with the package's cube mesh, which has normals."""
+    text = (DATA / "table_square" / "table_square.urdf").read_text()
+    text = text.replace('<link name="world"/>', "")
+    start = text.index('<joint name="fixed"')
+    text = text[:start] + text[text.index("</joint>", start) + len("</joint>"):]
+    text = text.replace('filename="table.obj"', f'filename="{DATA / "cube.obj"}"')
+    path = tmp_path / "table_free.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_model_files_and_mesh_furniture_carry_objects(tmp_path: Path) -> None:
+    table = _free_table_urdf(tmp_path)
+    furniture = (f"{{name: urdf_table, model_file: '{table}', xy: [1.2, 0.0], "
+                 "surface_height: 0.64}, {name: cube_stand, mesh: 'package://pybullet_data/cube.obj', "
+                 "scale: 0.4, collision: hull, xy: [0.0, 1.2], surface_height: 0.4}")
+    objects = ("{name: urdf_mug, category: mug, model_file: 'package://pybullet_data/objects/mug.urdf', "
+               "surface: urdf_table, xy: [0.0, 0.1]}, "
+               "{name: b, category: box, variant: 3, surface: cube_stand, xy: [0.0, 0.0]}")
+    text = _scenario_text(objects).replace(
+        "furniture: [{name: table, kind: table, xy: [0.9, 0.0], yaw_deg: 90}]",
+        f"furniture: [{furniture}]")
+    scenario = load_scenario(None, scenario_text=text)
+    layout = resolve_layout(scenario, "s.yaml")
+    stand = layout.piece("cube_stand")
+    assert stand.surfaces[0].center[2] == pytest.approx(0.4)
+    assert stand.surfaces[0].half_size == pytest.approx((0.2, 0.2))
+    frames: list = []
+    station = build_station(scenario, layout, frame_sink=frames.append)
+    simulator = Simulator(station.diagram)
+    context = station.plant.GetMyContextFromRoot(simulator.get_context())
+    start = {n: station.plant.EvalBodyPoseInWorld(context, station.object_body(n)).translation()
+             for n in ("urdf_mug", "b")}
+    simulator.AdvanceTo(1.0)
+    for name, surface in (("urdf_mug", 0.64), ("b", 0.4)):
+        X = station.plant.EvalBodyPoseInWorld(context, station.object_body(name))
+        assert np.linalg.norm(X.translation() - start[name]) < 0.004, name
+    mug = next(o for o in layout.objects if o.name == "urdf_mug")
+    X = station.plant.EvalBodyPoseInWorld(context, station.object_body("urdf_mug"))
+    bottom = X.translation()[2] - placed_spec(mug).body_offset[2]
+    assert bottom == pytest.approx(0.64, abs=0.004)  # the mug's bottom on the table top
+    label = int(station.object_body("urdf_mug").index())
+    assert station.labels[label].category == "mug" and (frames[0].label == label).sum() > 100
+
+
+def test_model_files_that_weld_themselves_or_lack_normals_are_refused(tmp_path: Path) -> None:
+    welded = f"{{name: t, model_file: '{DATA / 'table_square' / 'table_square.urdf'}', surface_height: 0.6}}"
+    text = _scenario_text("", welded)
+    with pytest.raises(ScenarioError, match=r"room.furniture\[1\].model_file: .*fixes itself to the world"):
+        resolve_layout(load_scenario(None, scenario_text=text), "s.yaml")
+    urdf = _free_table_urdf(tmp_path).read_text().replace(
+        str(DATA / "cube.obj"), str(DATA / "table_square" / "table.obj"))
+    (tmp_path / "no_normals.urdf").write_text(urdf)
+    text = _scenario_text("", f"{{name: t, model_file: '{tmp_path / 'no_normals.urdf'}'}}")
+    with pytest.raises(ScenarioError, match="faces without vertex normals"):
+        resolve_layout(load_scenario(None, scenario_text=text), "s.yaml")
