@@ -1,9 +1,12 @@
-# The main demo: "build up a space for working". A room with a desk (the goal place) and
-# the things a workspace needs (lamp, laptop, notebook, pen, mug) spread over the other
-# furniture among distractors. In this release the robot drives a short scripted motion
-# while the head camera records; the task executor makes it do the task.
+# The main demo: "build up a space for working". The scripted decomposer splits the goal into
+# five sub-tasks (type / write notes / light up the desk / hold pens / drink coffee with
+# something); for each the executor finds the object that serves it with the affordance
+# backend (the oracle here; Afford-X with `perception: !AffordXPerception {}`), drives to a
+# viewpoint, re-perceives, grasps, carries it to the desk and puts it down.
+# The serving objects (phone, pen, candle, pencil cup, mug / cup) are placed at random on the
+# table, side table and counter, so `--scenario-text '{random_seed: N}'` gives a new layout;
+# distractors (bowl, plate, sponge, bottle, book) serve none of the sub-tasks.
 random_seed: 7
-simulation_duration: 6.0
 room:
   size: [6.0, 5.0]
   furniture:
@@ -12,32 +15,18 @@ room:
     - {name: shelf, kind: shelf, xy: [-0.6, 2.25], yaw_deg: 0}
     - {name: side_table, kind: side_table, xy: [0.9, 1.2]}
     - {name: counter, kind: counter, xy: [-1.8, -2.15]}
-objects:
-  # Things that serve the workspace, away from the desk.
-  - {category: laptop, surface: table, xy: [0.15, -0.1], yaw_deg: -90}
-  - {category: lamp, surface: side_table, xy: [0.0, 0.0]}
-  - {category: notebook, surface: table, xy: [-0.35, 0.15], yaw_deg: 80}
-  - {category: pen, surface: table, xy: [-0.35, -0.2], yaw_deg: 10}
-  - {category: mug, surface: table, xy: [0.4, 0.25]}
-  # Distractors.
-  - {category: bowl, surface: table, xy: [-0.05, 0.25]}
-  - {category: plate, surface: counter, xy: [0.4, 0.0]}
-  - {category: bottle, surface: counter, xy: [-0.2, 0.05]}
-  - {category: cup, surface: counter, xy: [-0.5, -0.1]}
-  - {category: book, surface: shelf, level: 1, xy: [-0.2, 0.0], yaw_deg: 90}
-  - {category: box, surface: shelf, level: 2, xy: [0.15, 0.0]}
-  - {category: sponge, surface: counter, xy: [0.0, -0.1]}
 sample_objects:
+  - {count: 1, categories: [phone], surfaces: [table, side_table]}
+  - {count: 1, categories: [pen], surfaces: [table, counter]}
+  - {count: 1, categories: [candle], surfaces: [table, side_table, counter]}
+  - {count: 1, categories: [pencil_cup], surfaces: [table, counter]}
+  - {count: 1, categories: [mug, cup], surfaces: [table, side_table, counter]}
+  - {count: 3, categories: [bowl, plate, sponge, bottle], surfaces: [table, counter]}
   - {count: 2, categories: [book, box, bowl], surfaces: [shelf]}
 robot:
   base_xy: [-0.6, -0.4]
   base_yaw_deg: 0
-  head_tilt_deg: 30
-  # Look over the table, then turn towards the side table and the desk.
-  motion:
-    - {time: 2.0, base: [-0.3, -0.4, 0.0], head_tilt_deg: 35}
-    - {time: 4.0, base: [-0.3, -0.2, 35.0], head_tilt_deg: 25}
-    - {time: 6.0, base: [0.0, 0.0, 40.0], head_tilt_deg: 25}
+  head_tilt_deg: 28
 cameras:
   head:
     name: head
@@ -62,5 +51,9 @@ cameras:
 task:
   goal: "build up a space for working"
   goal_place: desk
-output:
-  frame_stride: 20
+perception: !OraclePerception {}
+decomposer: !ScriptedDecomposer {}
+executor:
+  enabled: true
+  grasp_mode: physics
+  snapshot_camera: room

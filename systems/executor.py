@@ -40,7 +40,7 @@ from perception.knowledge import UnknownTaskError, load_knowledge_base
 from perception.pointcloud import depth_to_cloud
 from planning.arm_motion import ArmSegment
 from planning.failures import PlanningFailure
-from planning.grasp import plan_grasps
+from planning.grasp import GraspConfig, plan_grasps
 from planning.navigation import (
     ARM_MOUNT_XY,
     HEAD_CAMERA_XY,
@@ -65,6 +65,8 @@ from systems.manipulation import (
     plan_pick,
     plan_place,
     plan_stow,
+    pad_overlap,
+    rank_for_holding,
 )
 from systems.outcomes import PHASES, GoalOutcome, SubTaskOutcome
 from systems.run_directory import RunDirectory
@@ -148,6 +150,7 @@ class Executor:
         self._robot_labels = [k for k, v in station.labels.items() if v.kind == "robot"]
         if station.attachment is not None:
             deactivate_all(self.plant, self._plant_context(), station.attachment)
+        self.home = self.base_pose()  # where the robot started: a second place to look from
 
     # ------------------------------------------------------------------ state and time
     def _root(self):
@@ -323,7 +326,7 @@ class Executor:
                           float(np.linalg.norm(np.asarray(target[:2]) - head)))
         return float(np.clip(tilt, math.radians(-29.0), math.radians(74.0)))
 
-    def _find(self, task: str, exclude: set[str]) -> list[Candidate]:
+    def _find(self, task: str, exclude: set[str], returning: bool = False) -> list[Candidate]:
         """Perceive; when nothing serves the task here, turn on the spot and look again."""
         _, candidates = self._perceive(task, exclude)
         if candidates:
@@ -342,6 +345,12 @@ class Executor:
             self._event("look_around", view=view, turned=True, found=len(candidates))
             if candidates:
                 return candidates
+        if np.linalg.norm(self.base_pose()[:2] - self.home[:2]) > 0.5 and not returning:
+            try:  # nothing near here: look around again from where the robot started
+                self._drive(self.home, why="back to the start to look around")
+            except SubTaskFailure:
+                return []
+            return self._find(task, exclude, returning=True)
         return []
 
     def _target_view(self, frame: CameraFrame, candidate: Candidate) -> PerceivedTarget:
@@ -465,21 +474,25 @@ class Executor:
                                      viewpoint=target.viewpoint,
                                      furniture=list(self.known) + [],
                                      support_z=target.support.top, scene=scene,
-                                     q_seed=STOW, rng=self.rng)
+                                     q_seed=STOW, config=GraspConfig(max_grasps=8),
+                                     rng=self.rng)
             self._event("grasp_plan", object=choice.name, attempt=grasp_try,
                         found=not isinstance(grasps, PlanningFailure),
                         reason=grasps.reason if isinstance(grasps, PlanningFailure) else "",
                         grasps=0 if isinstance(grasps, PlanningFailure) else len(grasps.grasps))
             if isinstance(grasps, PlanningFailure):
                 raise SubTaskFailure("no_grasp", grasps.reason)
+            ranked = rank_for_holding(grasps.grasps, target.object_points)
             with self._phase("motion_planning"):
-                pick = plan_pick(scene, self.arm_q(), grasps.grasps, target, self.base_pose(),
+                pick = plan_pick(scene, self.arm_q(), ranked, target, self.base_pose(),
                                  self.goal_top.top, self._arm_limits(scene), self.rng)
             if isinstance(pick, PlanningFailure):
                 self._event("pick_plan", object=choice.name, ok=False, reason=pick.reason)
                 raise SubTaskFailure(pick.kind, f"pick: {pick.reason}")
             self._event("pick_plan", object=choice.name, ok=True,
                         width=round(pick.grasp.width, 4), score=round(pick.grasp.score, 3),
+                        pad_overlap=round(pad_overlap(pick.grasp, target.object_points), 3),
+                        approach=[round(float(v), 2) for v in pick.grasp.approach],
                         durations=[round(s.timed.duration, 2) for s in pick.segments])
             with self._phase("execution"):
                 lifted = self._execute_pick(pick, choice.name)
@@ -543,22 +556,33 @@ class Executor:
         d = self._tcp_position()[:2] - pose[:2]
         reach_x = float(c * d[0] + s * d[1]) + radius + 0.03
         planner = self._planner(reach_x)
-        if not planner.pose_free(pose):  # over the table now: back off first
-            for k in range(1, 13):
-                back = pose - np.array([c, s, 0.0]) * 0.05 * k
-                if planner.pose_free(back) and self.planner.segment_free(pose, back):
-                    self._straight_base(back)
-                    break
-            else:
-                raise SubTaskFailure("no_base_path", "cannot back off with the object")
         occupied = np.array([xy for _, xy in self.placed]).reshape(-1, 2)
-        chosen = planner.place_pose(self.goal_top, self.config.grasp_reach, ARM_MOUNT_XY,
-                                    prefer_xy=self.base_pose()[:2], occupied_xy=occupied,
-                                    clearance=radius + 0.08)
+        for more in (0.0, 0.05, 0.1, 0.15):  # a little further when the front sticks out
+            chosen = planner.place_pose(self.goal_top, self.config.grasp_reach + more,
+                                        ARM_MOUNT_XY, prefer_xy=self.base_pose()[:2],
+                                        occupied_xy=occupied, clearance=radius + 0.08)
+            if not isinstance(chosen, PlanningFailure):
+                break
         if isinstance(chosen, PlanningFailure):
             raise SubTaskFailure("no_place_pose", chosen.reason)
         base_goal, place_xy = chosen
-        self._drive(base_goal, planner, why="carry")
+        # Over the table now, the longer footprint may not fit: back off straight until
+        # a path with it exists.
+        for k in range(0, 13):
+            back = pose - np.array([c, s, 0.0]) * 0.05 * k
+            if not (planner.pose_free(back) and planner.state_free(back)):
+                continue
+            if k and not self.planner.segment_free(pose, back):
+                break
+            path = planner.plan(back, base_goal)
+            if isinstance(path, PlanningFailure):
+                continue
+            if k:
+                self._straight_base(back)
+            self._drive(base_goal, planner, why="carry")
+            break
+        else:
+            raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
         self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
         frame = self._render("head")
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()

@@ -49,6 +49,8 @@ CLUTTER_SHADOW = 0.10
 CARRY_XS = (0.28, 0.36, 0.22, 0.44)
 CARRY_YS = (-0.14, 0.0)
 CARRY_CLEARANCE = 0.12  # object bottom above the highest goal top while carrying
+# Joint velocity and acceleration limits are scaled by this while holding an object.
+HOLDING_RATE_SCALE = 0.4
 
 
 @dataclass
@@ -83,6 +85,28 @@ class ArmPlan:
     place_xy: np.ndarray | None = None
 
 
+def pad_overlap(grasp: Grasp, points: np.ndarray, pad_half_width: float = 0.01) -> float:
+    """How far (along the approach) the object's points reach between the pads: a friction
+    hold needs the pads on the object's body, not on a rim's last centimetre."""
+    X = grasp.pose.inverse().GetAsMatrix4()
+    local = (X[:3, :3] @ np.asarray(points, float).T).T + X[:3, 3]
+    inside = ((np.abs(local[:, 0]) <= pad_half_width)
+              & (np.abs(local[:, 1]) <= grasp.width / 2 + 0.01)
+              & (local[:, 2] >= -0.05) & (local[:, 2] <= 0.02))
+    if int(inside.sum()) < 5:
+        return 0.0
+    return float(np.ptp(local[inside, 2]))
+
+
+def rank_for_holding(grasps: list[Grasp], points: np.ndarray, deep: float = 0.03
+                     ) -> list[Grasp]:
+    """Grasps whose pads overlap the object at least ``deep`` first, the planner's order kept
+    within each group (physics grasping holds by friction alone)."""
+    overlaps = [pad_overlap(g, points) for g in grasps]
+    order = sorted(range(len(grasps)), key=lambda k: (overlaps[k] < deep, k))
+    return [grasps[k] for k in order]
+
+
 def pick_scene(placement: RobotPlacement, known: list[ObstacleBox],
                target: PerceivedTarget) -> PlanningScene:
     """The planning scene at the grasp pose from one view (see module docstring)."""
@@ -111,6 +135,8 @@ def place_scene(placement: RobotPlacement, known: list[ObstacleBox],
 def _timed(scene: PlanningScene, segment: ArmSegment, held: HeldObject | None,
            limits, config: MotionConfig) -> ArmSegment | PlanningFailure:
     set_mode(scene, segment.mode, held)
+    if segment.mode == "holding":  # gentle while the object hangs in the fingers
+        limits = limits.scaled(HOLDING_RATE_SCALE, HOLDING_RATE_SCALE)
     timed = time_segment(scene, segment, limits, TimingConfig(), config)
     if isinstance(timed, PlanningFailure):
         return PlanningFailure(timed.kind, f"{segment.name}: {timed.reason}")

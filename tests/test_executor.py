@@ -1,0 +1,189 @@
+"""The task executor's pieces: settable commands, attach mode, place and success checks,
+typed failures recorded in the run directory, bad input. The end-to-end pick-and-place run
+is marked slow."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.analysis import Simulator
+
+from planning.grasp import Grasp
+from planning.obstacles import ObstacleBox
+from systems import ScenarioError, load_scenario
+from systems.commands import RobotCommandSource, hold, ramp
+from systems.episode import run_episode
+from systems.executor import Candidate, _nearest
+from systems.grasp_modes import attach, deactivate_all, release
+from systems.layout import resolve_layout
+from systems.manipulation import pad_overlap, rank_for_holding
+from systems.robot import RobotHandles
+from systems.scene_geometry import inside_region, surface_under, top_box
+from systems.station import build_station
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+DRINK = SCENARIOS / "drink_water.yaml"
+
+
+# ----------------------------------------------------------------------------- commands
+def _mobile_source() -> tuple[RobotCommandSource, RobotHandles]:
+    scenario = load_scenario(SCENARIOS / "smoke.yaml")
+    station = build_station(scenario, resolve_layout(scenario, "smoke"))
+    return station.commands, station.robot, station
+
+
+def test_command_source_follows_a_set_trajectory_then_holds():
+    source, handles, station = _mobile_source()
+    context = station.diagram.CreateDefaultContext()
+    own = source.GetMyMutableContextFromRoot(context)
+    source.set(own, base=ramp([0.0, 0.0, 0.0], [1.0, 0.5, 0.3], 1.0, 2.0),
+               gripper=hold([0.04]))
+    base_port = source.ports[handles.base]
+    arm_port = source.ports[handles.arm]
+    context.SetTime(2.0)  # midway: moving
+    mid = base_port.Eval(own)
+    assert 0.2 < mid[0] < 0.8 and mid[4] > 0.0  # x between, x velocity positive
+    context.SetTime(5.0)  # after the end: the end value, at rest
+    end = base_port.Eval(own)
+    np.testing.assert_allclose(end[:3], [1.0, 0.5, 0.3], atol=1e-9)
+    np.testing.assert_allclose(end[4:], 0.0, atol=1e-12)
+    arm = arm_port.Eval(own)
+    np.testing.assert_allclose(arm[7:9], [0.02, 0.02])  # the width split over two fingers
+    assert source.commanded(own, "base")[0] == pytest.approx(1.0)
+
+
+def test_command_source_rejects_unknown_groups_and_wrong_sizes():
+    source, _, station = _mobile_source()
+    own = source.GetMyMutableContextFromRoot(station.diagram.CreateDefaultContext())
+    with pytest.raises(KeyError, match="unknown command group"):
+        source.set(own, wheels=hold([0.0]))
+    with pytest.raises(ValueError, match="needs 7 rows"):
+        source.set(own, arm=hold([0.0, 0.0]))
+
+
+# ----------------------------------------------------------------------------- attach mode
+def test_attach_mode_fixes_the_object_to_the_palm_and_release_lets_go():
+    scenario = load_scenario(DRINK, scenario_text="{executor: {grasp_mode: attach}}")
+    station = build_station(scenario, resolve_layout(scenario, str(DRINK)))
+    assert station.attachment is not None and len(station.attachment.ids) == 6
+    simulator = Simulator(station.diagram)
+    simulator.Initialize()
+    plant = station.plant
+    pc = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    deactivate_all(plant, pc, station.attachment)
+    body = station.object_body("glass_1")
+    palm = station.attachment.palm
+    before = body.EvalPoseInWorld(pc).translation().copy()
+    attach(plant, pc, station.attachment, body, "glass_1")
+    X_PO = palm.EvalPoseInWorld(pc).inverse() @ body.EvalPoseInWorld(pc)
+    commands = station.commands
+    own = commands.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    q0 = commands.commanded(own, "arm")
+    commands.set(own, arm=ramp(q0, q0 + [0.0, -0.3, 0.0, 0.3, 0.0, 0.0, 0.0], 0.0, 1.0))
+    simulator.AdvanceTo(1.5)  # the arm moves; the glass goes with the palm
+    moved = body.EvalPoseInWorld(pc).translation()
+    assert np.linalg.norm(moved - before) > 0.02  # dragged along from a metre away
+    X_PO_held = palm.EvalPoseInWorld(pc).inverse() @ body.EvalPoseInWorld(pc)
+    release(plant, pc, station.attachment)
+    assert station.attachment.attached == ""
+    simulator.AdvanceTo(2.0)  # settle where it was let go
+    resting = body.EvalPoseInWorld(pc).translation().copy()
+    commands.set(own, arm=ramp(commands.commanded(own, "arm"), q0, 2.0, 1.0))
+    simulator.AdvanceTo(3.5)  # the arm goes back; the glass no longer follows
+    assert np.linalg.norm(body.EvalPoseInWorld(pc).translation() - resting) < 0.01
+    X_PO_free = palm.EvalPoseInWorld(pc).inverse() @ body.EvalPoseInWorld(pc)
+    assert np.linalg.norm(X_PO_free.translation() - X_PO_held.translation()) > 0.02
+
+
+# ----------------------------------------------------------------------------- checks
+def _grasp_from_above(z: float, width: float) -> Grasp:
+    R = RotationMatrix.MakeXRotation(math.pi)  # tool z pointing down
+    return Grasp(RigidTransform(R, [0.0, 0.0, z]), width, width + 0.02, 1.0,
+                 np.zeros((2, 3)), 1.0)
+
+
+def test_deep_grasps_rank_before_rim_grasps():
+    rng = np.random.default_rng(0)
+    # a 6 cm wide, 10 cm tall block standing on z = 0
+    points = np.column_stack([rng.uniform(-0.03, 0.03, 4000), rng.uniform(-0.03, 0.03, 4000),
+                              rng.uniform(0.0, 0.10, 4000)])
+    rim = _grasp_from_above(0.115, 0.06)  # pads reach 1.5 cm down the side
+    deep = _grasp_from_above(0.06, 0.06)
+    assert pad_overlap(rim, points) < 0.03 < pad_overlap(deep, points)
+    assert rank_for_holding([rim, deep], points) == [deep, rim]
+    assert pad_overlap(_grasp_from_above(0.5, 0.06), points) == 0.0  # nothing between
+
+
+def test_goal_region_and_support_lookup():
+    scenario = load_scenario(DRINK)
+    layout = resolve_layout(scenario, str(DRINK))
+    desk = top_box(layout.piece("desk"))
+    assert desk.top == pytest.approx(0.75, abs=1e-6)
+    centre = np.array([*desk.center[:2], desk.top])
+    assert inside_region(desk, centre, height=0.04)
+    assert not inside_region(desk, centre + [0.0, 0.0, 0.3], height=0.04)  # held above
+    assert not inside_region(desk, centre + [2.0, 0.0, 0.0], height=0.04)  # beside it
+    table = ObstacleBox((0.0, 0.0, 0.735), (1.0, 1.0, 0.03), 0.0, "table_top")
+    assert surface_under([table], np.array([0.1, 0.1, 0.8])) is table
+    assert surface_under([table], np.array([0.1, 0.1, 1.5])) is None
+
+
+def test_the_nearest_candidate_is_the_target_within_the_match_radius():
+    mask = np.zeros((4, 4), bool)
+    from perception.affordance import Detection
+
+    def candidate(x: float) -> Candidate:
+        return Candidate(Detection((0, 0, 1, 1), mask, 0.9), np.array([x, 0.0, 0.8]),
+                         np.zeros((0, 3)), f"o{x}", "mug")
+    found = _nearest([candidate(0.5), candidate(0.05)], np.array([0.0, 0.0, 0.8]), "")
+    assert found.name == "o0.05"
+    assert _nearest([candidate(0.5)], np.array([0.0, 0.0, 0.8]), "") is None
+
+
+# ----------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("text, field", [
+    ("{executor: {grasp_mode: glue}}", "executor.grasp_mode"),
+    ("{executor: {max_objects: 0}}", "executor.max_objects"),
+    ("{executor: {hold_seconds: -1}}", "executor.hold_seconds"),
+    ("{executor: {snapshot_camera: nope}}", "executor.snapshot_camera"),
+    ("{robot: {motion: [{time: 1.0, head_tilt_deg: 20}]}}", "robot.motion"),
+    ("{planning: {standoff_distance: 9.0}}", "planning.standoff_distance"),
+])
+def test_bad_executor_settings_name_the_field(text, field):
+    with pytest.raises(ScenarioError, match=field.replace(".", r"\.")):
+        load_scenario(DRINK, scenario_text=text)
+
+
+# ----------------------------------------------------------------------------- failures
+def test_a_task_nothing_serves_is_a_recorded_typed_failure(tmp_path):
+    scenario = load_scenario(DRINK, scenario_text=(
+        "{task: {goal: 'spread butter with something'}, executor: {look_around_views: 0}}"))
+    result = run_episode(scenario, tmp_path / "run", source=str(DRINK))
+    assert result.status == "ok"  # the episode ran; the sub-task failed
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    (subtask,) = metrics["goal"]["subtasks"]
+    assert metrics["goal"]["success"] is False and metrics["goal"]["grasp_mode"] == "physics"
+    assert subtask["failure"].startswith("no_detection")
+    assert not subtask["reasoning"] and not subtask["grasp"] and not subtask["place"]
+    events = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    kinds = [e["event"] for e in events]
+    assert "perception" in kinds and "subtask_end" in kinds
+    assert metrics["frames"] >= 1 and (tmp_path / "run" / "images").is_dir()
+
+
+@pytest.mark.slow
+def test_drink_water_succeeds_end_to_end_with_the_oracle(tmp_path):
+    """Perceive, viewpoint, grasp, carry and place one object (attach mode: deterministic)."""
+    scenario = load_scenario(DRINK, scenario_text="{executor: {grasp_mode: attach}}")
+    result = run_episode(scenario, tmp_path / "run", source=str(DRINK))
+    assert result.status == "ok", result.error
+    goal = result.goal
+    assert goal["success"], goal
+    (subtask,) = goal["subtasks"]
+    assert subtask["reasoning"] and subtask["grasp"] and subtask["place"]
+    assert subtask["chosen_category"] in ("mug", "glass", "bottle", "cup", "paper_cup")
