@@ -42,10 +42,23 @@ from perception.datasets.simaff import (
 from perception.objects import CATEGORIES, GENERATOR_VERSION
 from systems.dataset_render import DatasetRenderConfig, DatasetSceneRenderer, ObjectRequest
 from systems.errors import ScenarioError
+from systems.scenario import ObjectPlacement, UserAssetFields
 from systems.schema_check import SchemaMismatch, check, load_raw
+from systems.user_assets import object_from_placement
 
 SPLITS = ("train", "val", "test")
 PLANS_PER_IMAGE = 10  # fresh plans of the same composition type before giving up
+
+
+@dc.dataclass
+class DatasetUserObject(UserAssetFields):
+    """A user's mesh (docs/user_assets.md) drawn into the object pools of its category,
+    which must be a library category (the knowledge base ranks it and COCO numbers it)."""
+
+    category: str = ""
+    # RGBA in [0, 1]; empty means the file's own colour.
+    color: typing.List[float] = dc.field(default_factory=list)
+    rest: str = "auto"
 
 
 @dc.dataclass
@@ -78,6 +91,10 @@ class DatasetConfig:
     # Restrict the dataset to these library categories (e.g. a kitchen-only set); empty
     # means every category. Tasks none of them serve are left out.
     categories: typing.List[str] = dc.field(default_factory=list)
+    # User meshes mixed with the library: each pool instance of a category that has some
+    # is one of them with probability user_object_share (else a library variant).
+    user_objects: typing.List[DatasetUserObject] = dc.field(default_factory=list)
+    user_object_share: float = 0.5
 
 
 def load_dataset_config(path: Path, overrides: str = "{}") -> DatasetConfig:
@@ -94,8 +111,32 @@ def load_dataset_config(path: Path, overrides: str = "{}") -> DatasetConfig:
     config = yaml_load_typed(schema=DatasetConfig, data=text, defaults=DatasetConfig())
     if overrides.strip() not in ("", "{}"):
         config = yaml_load_typed(schema=DatasetConfig, data=overrides, defaults=config)
+    for entry in config.user_objects:  # relative to the config file, like a scenario's
+        if entry.mesh and "://" not in entry.mesh:
+            entry.mesh = str((Path(path).parent / Path(entry.mesh).expanduser()).resolve())
     _validate(config, source)
+    user_object_specs(config, source)  # bad files fail now, not in the middle of a group
     return config
+
+
+def user_object_specs(config: DatasetConfig, source: str = "<dataset>") -> dict:
+    """Category -> the specs of its user objects; ScenarioError naming the field and file."""
+    specs: dict = {}
+    for i, entry in enumerate(config.user_objects):
+        path = f"user_objects[{i}]"
+        if entry.model_file:
+            raise ScenarioError(source, f"{path}.model_file",
+                                "datasets take mesh files only (the renderer draws visuals)")
+        if entry.category not in CATEGORIES:
+            raise ScenarioError(source, f"{path}.category",
+                                f"unknown category {entry.category!r} (datasets take library "
+                                f"categories: {', '.join(CATEGORIES)})")
+        placement = ObjectPlacement(
+            mesh=entry.mesh, scale=entry.scale, units=entry.units, up_axis=entry.up_axis,
+            collision=entry.collision, category=entry.category, color=list(entry.color),
+            rest=entry.rest)
+        specs.setdefault(entry.category, []).append(object_from_placement(placement, source, path))
+    return specs
 
 
 def _validate(config: DatasetConfig, source: str) -> None:
@@ -110,6 +151,7 @@ def _validate(config: DatasetConfig, source: str) -> None:
             f"must map some of {list(SPLITS)} to non-negative weights")
     require(config.width >= 32 and config.height >= 32, "width", "images must be at least 32x32")
     require(len(config.distractors) == 2, "distractors", "must be [min, max]")
+    require(0.0 <= config.user_object_share <= 1.0, "user_object_share", "must be in [0, 1]")
     for i, category in enumerate(config.categories):
         require(category in CATEGORIES, f"categories[{i}]",
                 f"unknown category {category!r} (known: {', '.join(CATEGORIES)})")
@@ -231,8 +273,12 @@ def _render_until_visible(renderer: DatasetSceneRenderer, content: SplitContent,
 
 
 def generate_group(root: Path, config: DatasetConfig, group: int, split: str,
-                   content: SplitContent, knowledge_tasks: dict, progress=None) -> int:
-    """Render one scene group into the record store; returns the number of images."""
+                   content: SplitContent, knowledge_tasks: dict, progress=None,
+                   user_specs: dict | None = None) -> int:
+    """Render one scene group into the record store; returns the number of images.
+
+    ``user_specs`` (category -> user object specs) defaults to the config's user objects.
+    """
     store = RecordStore(root)
     first = group * config.group_size
     count = min(config.group_size, config.num_images - first)
@@ -240,6 +286,8 @@ def generate_group(root: Path, config: DatasetConfig, group: int, split: str,
         width=config.width, height=config.height, fov_y_deg=config.fov_y_deg,
         instances_per_category=config.max_instances, pool_refresh=10**9,  # one pool per group
         lighting_variants=config.lighting_variants, min_visible_pixels=config.min_visible_pixels,
+        user_objects=user_specs if user_specs is not None else user_object_specs(config),
+        user_object_share=config.user_object_share,
     )
     renderer = DatasetSceneRenderer(render, content.categories,
                                     held_out_variants=content.held_out_variants,
@@ -297,12 +345,14 @@ def generate_dataset(root: Path, config: DatasetConfig, knowledge_base, *, progr
     store = RecordStore(root)
     done = store.completed_groups()
     rank_of = {t.name: _targets(t, lambda c: True) for t in knowledge_base.tasks()}
+    user_specs = user_object_specs(config)
     for group, split in enumerate(splits):
         if group in done:
             if progress is not None:
                 progress(min(config.group_size, config.num_images - group * config.group_size))
             continue
-        generate_group(root, config, group, split, contents[split], rank_of, progress)
+        generate_group(root, config, group, split, contents[split], rank_of, progress,
+                       user_specs)
         if on_group is not None:
             on_group(group)
     return assemble_coco(root)

@@ -40,6 +40,7 @@ from perception.objects import category_info, generate_object, num_variants
 from systems.furniture import FURNITURE_KINDS, FurniturePiece, Surface, build_piece, rotated_half_extents
 from systems.scenario import FurnitureConfig, RoomConfig
 from systems.object_assets import visual_part_files
+from systems.user_assets import UserObjectSpec, user_visual_files
 from systems.station import add_furniture, add_room
 
 APPEARANCE_SEEDS = 64  # colour / jitter seeds per (category, variant)
@@ -63,6 +64,10 @@ class DatasetRenderConfig:
     camera_azimuth_deg: float = 70.0  # +- around the surface's front
     min_visible_pixels: int = 30
     cache_dir: str = ""  # object mesh cache; empty = AFX_CACHE_DIR or ~/.cache/afx
+    # Category -> user object specs (systems.user_assets) that pool instances may be, each
+    # instance with probability user_object_share.
+    user_objects: dict = field(default_factory=dict)
+    user_object_share: float = 0.5
 
 
 @dataclass
@@ -175,6 +180,9 @@ class DatasetSceneRenderer:
                 # Appearance seeds come from a finite set so the mesh cache fills up and
                 # later pools load instead of exporting meshes again.
                 spec = generate_object(category, variant, int(rng.integers(0, APPEARANCE_SEEDS)))
+                users = config.user_objects.get(category, ())
+                if users and rng.random() < config.user_object_share:
+                    spec = users[int(rng.integers(len(users)))]
                 body = self._add_visual_object(plant, spec, f"{category}_{k}", cache)
                 # Size queries on trimesh meshes are slow: ask once per pool object.
                 entries.append({"spec": spec, "body": body, "extents": np.asarray(spec.extents),
@@ -204,7 +212,9 @@ class DatasetSceneRenderer:
         """A free body with the object's visuals only: nothing here collides or falls."""
         instance = plant.AddModelInstance(name)
         body = plant.AddRigidBody("body", instance, SpatialInertia.SolidSphereWithMass(0.1, 0.05))
-        for i, (path, rgba) in enumerate(visual_part_files(spec, cache)):
+        files = (user_visual_files(spec, cache) if isinstance(spec, UserObjectSpec)
+                 else visual_part_files(spec, cache))
+        for i, (path, rgba) in enumerate(files):
             plant.RegisterVisualGeometry(body, RigidTransform(), Mesh(str(path)), f"part{i}",
                                          np.asarray(rgba, dtype=float))
         return body

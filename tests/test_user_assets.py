@@ -312,3 +312,48 @@ def test_model_files_that_weld_themselves_or_lack_normals_are_refused(tmp_path: 
     text = _scenario_text("", f"{{name: t, model_file: '{tmp_path / 'no_normals.urdf'}'}}")
     with pytest.raises(ScenarioError, match="faces without vertex normals"):
         resolve_layout(load_scenario(None, scenario_text=text), "s.yaml")
+
+
+# --------------------------------------------------------------------------- datasets
+DATASET = """seed: 0
+num_images: 6
+group_size: 6
+split_ratios: {train: 1.0}
+width: 160
+height: 120
+lighting_variants: 1
+categories: [mug, cup, bottle, box]
+max_instances: 2
+min_visible_pixels: 10
+user_objects:
+  - {category: CATEGORY, mesh: 'package://pybullet_data/objects/mug.obj', color: [0.85, 0.2, 0.2, 1.0]}
+user_object_share: 1.0
+"""
+
+
+def test_a_dataset_mixes_the_user_mug_with_library_objects(tmp_path: Path) -> None:
+    import json
+
+    from perception.knowledge import load_knowledge_base
+    from systems.dataset_generation import generate_dataset, load_dataset_config
+
+    path = tmp_path / "dataset.yaml"
+    path.write_text(DATASET.replace("CATEGORY", "mug"))
+    generate_dataset(tmp_path / "out", load_dataset_config(path), load_knowledge_base())
+    records = [json.loads(line) for f in (tmp_path / "out" / "records").glob("*.jsonl")
+               for line in f.read_text().splitlines()]
+    annotations = [a for r in records for a in r["annotations"]]
+    mugs = [a for a in annotations if a["category"] == "mug"]
+    others = [a for a in annotations if a["category"] != "mug"]
+    assert mugs and all(a["variant"] == -1 for a in mugs)  # every pool mug is the user's
+    assert others and all(a["variant"] >= 0 for a in others)  # the library's
+    assert max(a["area"] for a in mugs) > 50
+
+
+def test_dataset_user_objects_need_library_categories(tmp_path: Path) -> None:
+    from systems.dataset_generation import load_dataset_config
+
+    path = tmp_path / "dataset.yaml"
+    path.write_text(DATASET.replace("CATEGORY", "teacup"))
+    with pytest.raises(ScenarioError, match=r"user_objects\[0\]\.category: unknown category 'teacup'"):
+        load_dataset_config(path)
