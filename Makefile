@@ -4,7 +4,7 @@ PYTHON ?= python3
 PY := $(VENV)/bin/python
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup setup-llm demo test test-slow bench clean
+.PHONY: setup setup-llm setup-test-extras demo test test-slow bench clean
 
 setup: $(VENV)/.installed
 
@@ -16,6 +16,16 @@ setup-llm: $(VENV)/.installed-llm
 
 $(VENV)/.installed-llm: $(VENV)/.installed
 	CMAKE_ARGS="$(LLM_CMAKE_ARGS)" $(PY) -m pip install -q -c constraints.txt -e '.[test,llm]'
+	touch $@
+
+# What only the tests need: Ray for the Ray-executor sweep test, and Debian's chromium that
+# tests/test_report_browser.py opens reports in (through playwright, no browser download).
+setup-test-extras: $(VENV)/.installed-test-extras
+
+$(VENV)/.installed-test-extras: $(VENV)/.installed
+	@command -v chromium >/dev/null || \
+		($(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq chromium)
+	$(PY) -m pip install -q -c constraints.txt -e '.[test,ray]'
 	touch $@
 
 # open3d needs the system library libusb-1.0 to import.
@@ -30,7 +40,7 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 demo: setup
 	$(VENV)/bin/afx run scenarios/build_workspace.yaml --out runs/build_workspace
 
-test: setup setup-llm
+test: setup setup-llm setup-test-extras
 	$(PY) -m pytest -q
 
 test-slow: setup

@@ -26,6 +26,8 @@ def sweep(
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Run failed trials again."),
     limit: int = typer.Option(0, "--limit", min=0, help="Run at most this many unfinished "
                               "trials (0: all), e.g. to time a slice."),
+    only: list[str] = typer.Option([], "--only", help="AXIS=VALUE: run only trials with this "
+                                   "label (repeat; values of one axis are alternatives)."),
     cache_dir: Path = typer.Option(
         None, "--cache-dir", help="Folder for generated object meshes (default: $AFX_CACHE_DIR or ~/.cache/afx)."
     ),
@@ -49,6 +51,14 @@ def sweep(
         loaded = load_sweep(sweep_file, out.resolve())
     except ScenarioError as error:
         fail(str(error))
+    selected: dict[str, set[str]] = {}
+    axes_values = {a.name: {v.name for v in a.values} for a in loaded.config.axes}
+    for item in only:
+        axis, _, value = item.partition("=")
+        if axis not in axes_values or value not in axes_values[axis]:
+            fail(f"--only {item}: expected AXIS=VALUE with an axis and value of {sweep_file} "
+                 f"(axes: {', '.join(axes_values)})")
+        selected.setdefault(axis, set()).add(value)
     axes = " x ".join(f"{len(a.values)} {a.name}" for a in loaded.config.axes) or "1 trial"
     console.print(f"[bold]{sweep_file}[/]: {axes} = {len(loaded.trials)} trials -> {out} "
                   f"({executor}, {workers} worker{'s' if workers > 1 else ''})")
@@ -64,7 +74,8 @@ def sweep(
 
         try:
             summary = run_sweep(loaded, out, executor=executor, workers=workers, address=address,
-                                retry_failed=retry_failed, limit=limit, on_done=done,
+                                retry_failed=retry_failed, limit=limit, only=selected,
+                                on_done=done,
                                 on_skip=lambda n: progress.update(bar, advance=n))
         except SweepLocked as error:
             fail(str(error))

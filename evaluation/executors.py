@@ -98,6 +98,8 @@ def run_local(specs: Sequence[TrialSpec], workers: int, on_start: OnStart, on_do
     """Run ``specs`` on ``workers`` spawned processes, calling back as trials start and end."""
     context = mp.get_context("spawn")
     queue = list(specs)[::-1]
+    if not queue:
+        return
     pool = [_Worker(context) for _ in range(max(1, min(workers, len(queue))))]
     try:
         while queue or any(w.spec is not None for w in pool):
@@ -108,6 +110,10 @@ def run_local(specs: Sequence[TrialSpec], workers: int, on_start: OnStart, on_do
                     worker.assign(spec)
             ready = wait([w.conn for w in pool] + [w.process.sentinel for w in pool], timeout=1.0)
             for k, worker in enumerate(pool):
+                if worker.spec is None and worker.ready and not worker.process.is_alive():
+                    worker.stop(kill=True)  # died idle: replace it, nothing to record
+                    pool[k] = _Worker(context)
+                    continue
                 if not worker.ready:
                     if worker.conn in ready:
                         try:
@@ -132,6 +138,7 @@ def run_local(specs: Sequence[TrialSpec], workers: int, on_start: OnStart, on_do
                         on_done(spec, record)
                         continue
                 if worker.process.sentinel in ready or not worker.process.is_alive():
+                    worker.process.join(timeout=5)  # reap it, so that exitcode is known
                     code = worker.process.exitcode
                     reason = f"worker process died (exit code {code})"
                 elif timeout_s > 0 and elapsed > timeout_s:
@@ -224,10 +231,12 @@ def _lock(out_dir: Path):
 
 def run_sweep(sweep: Sweep, out_dir: Path, *, executor: str = "local", workers: int = 1,
               address: str | None = None, retry_failed: bool = False, limit: int = 0,
+              only: dict[str, set[str]] | None = None,
               on_start: OnStart | None = None, on_done: OnDone | None = None,
               on_skip: Callable[[int], None] | None = None) -> SweepRun:
-    """Run the sweep's unfinished trials (the first ``limit`` of them when > 0), appending
-    each record to results.jsonl; ``on_skip`` hears how many were finished before."""
+    """Run the sweep's unfinished trials (those whose labels match ``only``, axis -> values;
+    the first ``limit`` of them when > 0), appending each record to results.jsonl;
+    ``on_skip`` hears how many were finished before."""
     if executor not in EXECUTORS:
         raise ValueError(f"unknown executor {executor!r} (expected {' or '.join(EXECUTORS)})")
     out_dir = Path(out_dir)
@@ -240,6 +249,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, executor: str = "local", workers: 
         summary = SweepRun(trials=len(sweep.trials), skipped=len(sweep.trials) - len(todo))
         if on_skip is not None and summary.skipped:
             on_skip(summary.skipped)
+        if only:
+            todo = [t for t in todo if all(t.labels.get(a) in v for a, v in only.items())]
         if limit > 0:
             todo = todo[:limit]
         events = (out_dir / "sweep_events.jsonl").open("a", encoding="utf-8")
@@ -266,7 +277,9 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, executor: str = "local", workers: 
               trials=summary.trials, todo=len(todo))
         try:
             timeout = sweep.config.trial_timeout_s
-            if executor == "ray":
+            if not todo:
+                pass  # nothing left: start no workers (nor a Ray cluster)
+            elif executor == "ray":
                 run_ray(todo, started, finished, address=address, workers=workers,
                         timeout_s=timeout)
             else:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from evaluation.aggregate import cumulative, row_from_run, write_summaries
+from evaluation.decision_overlays import decisions, overlay_png
 from evaluation.report_charts import joint_plots, phase_bars, step_bars, topdown_map
 from systems.outcomes import PHASES, STEPS
 from systems.run_directory import LABEL_EMPTY, label_to_rgb
@@ -40,8 +41,12 @@ _IMAGE_FIELDS = ("overlay", "overlay_image", "image")
 
 
 def _img(path: Path) -> str:
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
-    return f'<img src="data:image/png;base64,{data}" alt="{html.escape(path.name)}">'
+    return _img_bytes(path.read_bytes(), path.name)
+
+
+def _img_bytes(png: bytes, alt: str) -> str:
+    data = base64.b64encode(png).decode("ascii")
+    return f'<img src="data:image/png;base64,{data}" alt="{html.escape(alt)}">'
 
 
 def _rows(pairs: list[tuple[str, str]]) -> str:
@@ -133,9 +138,33 @@ def _goal_section(metrics: dict, run_dir: Path) -> str:
             f"<table>{head}{''.join(lines)}</table><div class=\"chart\">{charts}</div>")
 
 
-def _decisions_section(run_dir: Path, events: list[dict]) -> str:
-    """Every event that names a saved image (Afford-X overlays at each decision)."""
+def _perception_figures(run_dir: Path, events: list[dict], labels: dict[str, dict]) -> list[str]:
+    """One picture per perception step: candidates outlined with their scores."""
+    label_ids = {info.get("name", ""): int(k) for k, info in labels.items()
+                 if info.get("kind") == "object"}
     figures = []
+    for decision in decisions(events):
+        png = overlay_png(run_dir, decision, label_ids)
+        event = decision.event
+        detections = [d for d in event.get("detections", []) if isinstance(d, dict)]
+        caption = (f"t = {event.get('sim_time', 0):.1f} s, {event.get('task', '')}: "
+                   f"{len(detections)} detections, {len(decision.candidates)} candidates above "
+                   f"the threshold" + (f"; chose {decision.chosen}" if decision.chosen else ""))
+        cells = "".join(
+            f"<tr><td>{html.escape(str(c.get('object', '')))}</td>"
+            f"<td>{html.escape(str(c.get('category', '')))}</td>"
+            f"<td>{float(c.get('score', 0.0)):.2f}</td></tr>" for c in decision.candidates[:8])
+        table = (f"<table><tr><th>candidate</th><th>category</th><th>score</th></tr>{cells}"
+                 "</table>") if cells else ""
+        picture = _img_bytes(png, f"decision at {event.get('sim_time', 0)}") if png else ""
+        figures.append(f"<figure>{picture}<figcaption>{html.escape(caption)}</figcaption>"
+                       f"{table}</figure>")
+    return figures
+
+
+def _decisions_section(run_dir: Path, events: list[dict], labels: dict[str, dict]) -> str:
+    """Each perception step (candidates, scores, the choice) and every saved overlay image."""
+    figures = _perception_figures(run_dir, events, labels)
     shown: set[str] = set()
     for event in events:
         for key in _IMAGE_FIELDS:
@@ -166,8 +195,10 @@ def _decisions_section(run_dir: Path, events: list[dict]) -> str:
             figures.append(f"<figure>{_img(path)}<figcaption>{html.escape(path.name)}"
                            "</figcaption></figure>")
     if not figures:
-        return "<p>No decision overlays were saved in this run.</p>"
-    return f'<div class="frames">{"".join(figures)}</div>'
+        return "<p>No perception decisions in this run.</p>"
+    return ("<p>Head-camera frame of each decision; outlined: the objects above the score "
+            "threshold (true object masks) with the backend's score, green: the one chosen."
+            f'</p><div class="frames">{"".join(figures)}</div>')
 
 
 def _motion_section(run_dir: Path) -> str:
@@ -257,8 +288,8 @@ def write_run_report(run_dir: Path) -> Path:
 <table>{summary}</table>
 <h2>Goal and sub-tasks</h2>
 {_goal_section(metrics, run_dir)}
-<h2>Decisions (Afford-X overlays)</h2>
-{_decisions_section(run_dir, events)}
+<h2>Decisions (affordance reasoning)</h2>
+{_decisions_section(run_dir, events, labels)}
 <h2>Map and motion</h2>
 {_motion_section(run_dir)}
 <h2>Replay</h2>

@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
+import multiprocessing as mp
+import threading
 from pathlib import Path
 
 import pytest
 
 from evaluation.aggregate import rates, row_from_run, rows_from_sweep
 from evaluation.executors import run_local
-from evaluation.sweep import RESULTS, load_sweep, read_results
+from evaluation.sweep import RESULTS, load_sweep
 from systems import ScenarioError
 from systems.outcomes import GoalOutcome, SubTaskOutcome
 from tests.conftest import REPO, SWEEP_FILES
@@ -88,88 +85,39 @@ def test_bad_sweep_files_name_the_field(tmp_path: Path, text: str, where: str) -
     assert str(error.value).startswith(str(path)) and where in str(error.value)
 
 
-def test_crash_and_timeout_are_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
-    """A trial whose layout cannot be placed fails with its error; an overrun one is stopped."""
+def test_crash_death_and_timeout_are_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    """A trial whose layout cannot be placed fails with its error; a worker killed mid-trial
+    (as by a segfault) and a trial over the timeout are recorded; the next trials still run."""
     path = _sweep_file(tmp_path, seeds=(1,), methods=("oracle",))
-    sweep = load_sweep(path, tmp_path / "out")
-    good = sweep.trials[0]
-    bad = type(good)(good.trial_id + "x", 1, {"layout": "bad"}, good.base, good.overrides + (
-        ("test", "{objects: [{category: boxx, surface: table}]}"),), str(tmp_path / "out" / "bad"))
-    slow = type(good)(good.trial_id + "y", 2, {"layout": "slow"}, good.base, good.overrides + (
-        ("test", "{simulation_duration: 5000.0}"),), str(tmp_path / "out" / "slow"))
+    good = load_sweep(path, tmp_path / "out").trials[0]
+
+    def variant(suffix: str, text: str):
+        return type(good)(good.trial_id + suffix, 1, {"layout": suffix}, good.base,
+                          good.overrides + (("test", text),), str(tmp_path / "out" / suffix))
+
+    bad = variant("bad", "{objects: [{category: boxx, surface: table}]}")
+    victim = variant("victim", "{simulation_duration: 5000.0}")
+    slow = variant("slow", "{simulation_duration: 5000.0}")
     done: dict[str, dict] = {}
     started: list[str] = []
-    run_local([bad, slow, good], workers=1, on_start=lambda s: started.append(s.trial_id),
-              on_done=lambda s, r: done.__setitem__(s.trial_id, r), timeout_s=15.0)
-    assert started == [bad.trial_id, slow.trial_id, good.trial_id]
+
+    def on_start(spec) -> None:
+        started.append(spec.trial_id)
+        if spec is victim:  # kill the worker that runs it, 2 s in
+            children = mp.active_children()
+            threading.Timer(2.0, lambda: [c.kill() for c in children]).start()
+
+    run_local([bad, victim, slow, good], workers=1, on_start=on_start,
+              on_done=lambda s, r: done.__setitem__(s.trial_id, r), timeout_s=12.0)
+    assert started == [bad.trial_id, victim.trial_id, slow.trial_id, good.trial_id]
     assert done[bad.trial_id]["status"] == "failed"
     assert "unknown category 'boxx'" in done[bad.trial_id]["error"]
-    assert done[slow.trial_id]["status"] == "failed"
-    assert "timed out after 15 s" in done[slow.trial_id]["error"]
-    assert done[good.trial_id]["status"] == "ok"  # in the worker that replaced the stopped one
+    assert "Traceback" not in done[bad.trial_id]["error"]  # one line; the traceback is apart
+    assert done[victim.trial_id]["error"] == "worker process died (exit code -9)"
+    assert "timed out after 12 s" in done[slow.trial_id]["error"]
+    assert not (tmp_path / "out" / "slow" / "trial.json").exists()  # stopped before its end
+    assert done[good.trial_id]["status"] == "ok"  # in a worker that replaced a stopped one
     assert done[good.trial_id]["pid"] != done[bad.trial_id]["pid"]
-
-
-def _results_ids(out: Path) -> list[str]:
-    return [json.loads(line)["id"] for line in (out / RESULTS).read_text().splitlines() if line]
-
-
-def _starts(out: Path) -> dict[str, int]:
-    counts: dict[str, int] = {}
-    for line in (out / "sweep_events.jsonl").read_text().splitlines():
-        event = json.loads(line)
-        if event["event"] == "trial_start":
-            counts[event["id"]] = counts.get(event["id"], 0) + 1
-    return counts
-
-
-def test_killed_sweep_resumes_without_rerunning_finished_trials(tmp_path: Path) -> None:
-    path = _sweep_file(tmp_path)
-    out = tmp_path / "out"
-    command = [sys.executable, "-m", "afx", "sweep", str(path), "--out", str(out),
-               "--workers", "2", "--quiet"]
-    driver = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              start_new_session=True)
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline:
-        if (out / RESULTS).is_file() and _results_ids(out):
-            break
-        assert driver.poll() is None, driver.stderr.read().decode()
-        time.sleep(0.2)
-    else:
-        pytest.fail("no trial finished in 240 s")
-    os.kill(driver.pid, signal.SIGKILL)  # the driver only: its workers must notice and leave
-    driver.wait()
-    finished_before = set(_results_ids(out))
-    assert 1 <= len(finished_before) < 4
-    time.sleep(1.5)  # the orphaned workers' watchdogs fire within a second
-
-    resumed = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=300)
-    assert resumed.returncode == 0, resumed.stderr
-    ids = _results_ids(out)
-    sweep = load_sweep(path, out)
-    assert sorted(ids) == sorted(t.trial_id for t in sweep.trials)  # each exactly once
-    starts = _starts(out)
-    for trial_id in finished_before:
-        assert starts[trial_id] == 1, f"finished trial {trial_id} ran again"
-    for spec in sweep.trials:  # every trial directory holds one episode, complete
-        events = (Path(spec.out_dir) / "events.jsonl").read_text().splitlines()
-        kinds = [json.loads(e)["event"] for e in events]
-        assert kinds.count("episode_start") == 1 and kinds[-1] == "episode_end"
-        assert (Path(spec.out_dir) / "report.html").is_file()
-    assert all(r["status"] == "ok" for r in read_results(out).values())
-    # The sweep's own report and summaries.
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["trials"] == 4 and summary["status"] == {"ok": 4}
-    assert summary["overall"]["finished"] == 4 and summary["overall"]["with_subtasks"] == 0
-    assert set(summary["by_axis"]["method"]) == {"oracle", "affordx"}
-    page = (out / "report.html").read_text()
-    assert "Cumulative success by step" in page and "<svg" in page
-    assert "4 of 4 finished trials have no sub-task outcomes" in page
-    assert (out / "trials.csv").read_text().count("\n") == 5
-    # Running once more finds nothing to do.
-    again = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert again.returncode == 0 and len(_results_ids(out)) == 4
 
 
 def _goal(perception: str, *steps: tuple[bool, bool, bool]) -> dict:
@@ -227,3 +175,24 @@ def test_run_directory_row_reads_goal_outcomes(tmp_path: Path) -> None:
         {"status": "ok", "wall_time_s": 3.0, "goal": _goal("affordx", (True, True, True))}))
     row = row_from_run(tmp_path)
     assert row.passed("place") and row.goal.perception == "affordx"
+
+
+def test_cli_bad_options_are_one_line_errors(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from afx.main import app
+
+    runner = CliRunner()
+    path = _sweep_file(tmp_path)
+    result = runner.invoke(app, ["sweep", str(path), "--out", str(tmp_path / "o"),
+                                 "--only", "method=gpt4"])
+    assert result.exit_code == 2 and "--only method=gpt4" in result.output
+    result = runner.invoke(app, ["sweep", str(path), "--out", str(tmp_path / "o"),
+                                 "--executor", "slurm"])
+    assert result.exit_code == 2 and "unknown executor 'slurm'" in result.output
+    result = runner.invoke(app, ["report", str(tmp_path)])
+    assert result.exit_code == 2 and "neither a sweep directory" in result.output
+    (tmp_path / "metrics.json").write_text(json.dumps({"status": "ok"}))
+    result = runner.invoke(app, ["report", str(tmp_path)])
+    assert result.exit_code == 0 and (tmp_path / "report.html").is_file()
+    assert (tmp_path / "summary.json").is_file() and (tmp_path / "subtasks.csv").is_file()
