@@ -273,7 +273,7 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
     if scenario.executor.grasp_mode == "attach" and object_instances:
         first = next(iter(object_instances.values()))
         attachment = add_attachment(plant, plant.GetBodyByName(PALM_BODY, handles.arm),
-                                    plant.GetBodyByName("body", first))
+                                    plant.get_body(plant.GetBodyIndices(first)[0]))
     plant.Finalize()
 
     groups = knot_trajectories(scenario, handles)
