@@ -23,7 +23,7 @@ import os
 import shutil
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -40,13 +40,11 @@ from perception.objects.user_mesh import (
     UserObjectSpec,
     check_options,
     convex_decomposition,
-    file_digest,
     mass_properties,
     user_object_spec,
 )
 from systems.errors import ScenarioError
 from systems.object_assets import (
-    MODEL_FILE,
     _f,
     convex_collision_xml,
     default_cache_dir,
@@ -489,7 +487,6 @@ class UserPieceGeometry:
     boxes: tuple[tuple[str, tuple[float, float, float], tuple[float, float, float]], ...]
     size: tuple[float, float, float]
     surface_half_size: tuple[float, float] | None = None
-    notes: tuple[str, ...] = field(default_factory=tuple)
 
 
 def _hull_boxes(hulls: list[np.ndarray]) -> tuple:

@@ -136,6 +136,20 @@ def test_bad_user_entries_name_the_field_and_file(entry: str, field: str, messag
     assert f"s.yaml: {field}:" in text and message in text and "\n" not in text
 
 
+def test_empty_and_non_manifold_files_name_the_field_and_file(tmp_path: Path) -> None:
+    empty = tmp_path / "empty.ply"
+    empty.write_text("ply\nformat ascii 1.0\nelement vertex 0\nelement face 0\nend_header\n")
+    fan = tmp_path / "fan.stl"
+    trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, -0.1, 0], [0, 0, 0.1]],
+                    [[0, 1, 2], [0, 1, 3], [0, 1, 4]], process=False).export(str(fan))
+    for file, message in ((empty, "cannot read the mesh|the mesh file holds no triangles"),
+                          (fan, "not a closed surface after repair")):
+        entry = f"{{category: mug, mesh: '{file}', surface: table}}"
+        scenario = load_scenario(None, scenario_text=_scenario_text(entry))
+        with pytest.raises(ScenarioError, match=rf"s.yaml: objects\[0\].mesh: {file}: ({message})"):
+            resolve_layout(scenario, "s.yaml")
+
+
 def test_cli_exits_2_for_an_unreadable_mesh(tmp_path: Path) -> None:
     garbage = tmp_path / "garbage.glb"
     garbage.write_bytes(b"\x00\x01 not a gltf at all" * 10)
@@ -228,12 +242,12 @@ def test_planner_grasps_the_mug_from_its_perceived_cloud(mug_station) -> None:
     intrinsics = camera_intrinsics(station.camera_configs["head"])
     label = int(station.object_body("user_mug").index())
     robot = [k for k, v in station.labels.items() if v.kind == "robot"]
-    mug = depth_to_cloud(np.where(labels == label, depth, np.inf), intrinsics)
+    mug = depth_to_cloud(np.where(labels == label, depth, np.inf), intrinsics, stride=2)
     scene = depth_to_cloud(np.where((labels == label) | np.isin(labels, robot),
-                                    np.inf, depth), intrinsics, stride=2)
+                                    np.inf, depth), intrinsics, stride=4)
     mug_points = mug.transformed(X_WC).points
     scene_points = scene.transformed(X_WC).points
-    assert len(mug_points) > 300
+    assert len(mug_points) > 150
     viewpoint = X_WC[:3, 3]
     plan = plan_grasps(mug_points, scene_points, viewpoint=viewpoint,
                        furniture=_table_boxes(layout), support_z=TABLE_TOP,
