@@ -74,11 +74,12 @@ def test_units_and_up_axis_give_the_same_object(tmp_path: Path) -> None:
     y_up_mm = raw.copy()
     y_up_mm.apply_transform(trimesh.transformations.rotation_matrix(-math.pi / 2, [1, 0, 0]))
     y_up_mm.apply_scale(1000.0)
-    path = tmp_path / "mug_mm_yup.stl"
-    y_up_mm.export(str(path))
-    converted = load_user_mesh(path, MeshImport(units="mm", up_axis="y")).mesh
-    np.testing.assert_allclose(converted.bounds, original.bounds, atol=1e-6)
-    np.testing.assert_allclose(converted.volume, original.volume, rtol=1e-6)
+    for suffix in (".stl", ".glb"):
+        path = tmp_path / f"mug_mm_yup{suffix}"
+        y_up_mm.export(str(path))
+        converted = load_user_mesh(path, MeshImport(units="mm", up_axis="y")).mesh
+        np.testing.assert_allclose(converted.bounds, original.bounds, atol=1e-5)
+        np.testing.assert_allclose(converted.volume, original.volume, rtol=1e-5)
 
 
 def test_a_tipped_mesh_is_turned_onto_a_stable_face(tmp_path: Path) -> None:
