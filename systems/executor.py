@@ -46,6 +46,7 @@ from planning.navigation import (
     HEAD_CAMERA_XY,
     ROBOT_FOOTPRINT,
     BasePlanner,
+    base_trajectory_free,
     Footprint,
     time_base_path,
 )
@@ -72,6 +73,7 @@ from systems.outcomes import PHASES, GoalOutcome, SubTaskOutcome
 from systems.run_directory import RunDirectory
 from systems.scenario import STOW_ARM_POSTURE, Scenario
 from systems.scene_geometry import (
+    CarryPlanner,
     furniture_boxes,
     inside_region,
     occupancy_from_geometry,
@@ -89,6 +91,9 @@ MIN_OBJECT_POINTS = 30
 MATCH_RADIUS = 0.2  # m: a detection this near the target's last position is the target
 SETTLE_S = 0.2
 GRIPPER_CLOSE_S = 0.8
+CARRY_RATE_SCALE = 0.4  # base velocity and acceleration limits while carrying
+LINK_RADIUS = 0.07  # m around each arm body's origin, for the carrying footprint
+SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
 
 
@@ -225,16 +230,16 @@ class Executor:
         self._command(base=shifted_trajectory)
         self._advance(shifted_trajectory.end_time() - self.now + 0.4)
 
-    def _planner(self, x_max: float) -> BasePlanner:
-        key = round(max(ROBOT_FOOTPRINT.x_max, x_max), 2)
+    def _planner(self, x_max: float, y_min: float = ROBOT_FOOTPRINT.y_min) -> BasePlanner:
+        """A base planner whose footprint reaches ``x_max`` forward and ``y_min`` right."""
+        key = (round(max(ROBOT_FOOTPRINT.x_max, x_max), 2), round(y_min, 2))
         if key not in self._planners:
-            footprint = Footprint(ROBOT_FOOTPRINT.x_min, key, ROBOT_FOOTPRINT.y_min,
-                                  ROBOT_FOOTPRINT.y_max)
+            footprint = Footprint(ROBOT_FOOTPRINT.x_min, key[0], key[1], ROBOT_FOOTPRINT.y_max)
             self._planners[key] = BasePlanner(self.grid, footprint)
         return self._planners[key]
 
     def _drive(self, goal: np.ndarray, planner: BasePlanner | None = None,
-               why: str = "") -> None:
+               why: str = "", rate_scale: float = 1.0) -> None:
         """Plan, time and execute a base path to ``goal``; SubTaskFailure if unplannable."""
         planner = planner or self.planner
         start = self.base_pose()
@@ -245,7 +250,15 @@ class Executor:
         path = planner.plan(start, goal)
         if isinstance(path, PlanningFailure):
             raise SubTaskFailure("no_base_path", f"{why}: {path.reason}")
-        timed = time_base_path(planner, path)
+        timed = None
+        if rate_scale < 1.0:  # gentler while carrying; the planner's own timing otherwise
+            timed = time_parametrize(path.waypoints,
+                                     base_limits().scaled(rate_scale, rate_scale),
+                                     TimingConfig(control_spacing=0.05))
+            if isinstance(timed, PlanningFailure) or not base_trajectory_free(planner, timed):
+                timed = None
+        if timed is None:
+            timed = time_base_path(planner, path)
         if isinstance(timed, PlanningFailure):
             raise SubTaskFailure("timing", f"{why}: {timed.reason}")
         self._event("drive", why=why, goal=[round(float(v), 3) for v in goal],
@@ -484,8 +497,8 @@ class Executor:
                 raise SubTaskFailure("no_grasp", grasps.reason)
             ranked = rank_for_holding(grasps.grasps, target.object_points)
             with self._phase("motion_planning"):
-                pick = plan_pick(scene, self.arm_q(), ranked, target, self.base_pose(),
-                                 self.goal_top.top, self._arm_limits(scene), self.rng)
+                pick = plan_pick(scene, self.arm_q(), ranked, target,
+                                 self._arm_limits(scene), self.rng)
             if isinstance(pick, PlanningFailure):
                 self._event("pick_plan", object=choice.name, ok=False, reason=pick.reason)
                 raise SubTaskFailure(pick.kind, f"pick: {pick.reason}")
@@ -516,11 +529,14 @@ class Executor:
     def _execute_pick(self, pick: ArmPlan, name: str) -> bool:
         """Approach, descend, close, lift, carry posture; True when lifted and held."""
         z0 = self.object_pose(name).translation()[2]
-        approach, descend, lift, to_carry = pick.segments
+        approach, descend, lift = pick.segments
         self._gripper(approach.width, 0.3)
         self._run_segment(approach)
         self._run_segment(descend)
-        self._gripper(0.0, GRIPPER_CLOSE_S)
+        # Close to a little inside the contact width, not to zero: each finger's PD then
+        # squeezes with ~Kp x SQUEEZE (below its effort limit), and a shifted object meets
+        # unequal forces that re-centre it; two saturated fingers would let it drift.
+        self._gripper(max(0.0, pick.grasp.width - 2 * SQUEEZE), GRIPPER_CLOSE_S)
         self._advance(0.2)
         attachment = self.station.attachment
         if attachment is not None:
@@ -531,8 +547,7 @@ class Executor:
                        self.station.object_body(name), name)
             self._event("attach", object=name, distance=round(distance, 3),
                         attached=attachment.attached == name)
-        for segment in (lift, to_carry):
-            self._run_segment(segment)
+        self._run_segment(lift)
         rise = self.object_pose(name).translation()[2] - z0
         self._advance(self.config.hold_seconds)
         rise_after = self.object_pose(name).translation()[2] - z0
@@ -550,12 +565,9 @@ class Executor:
 
     def _carry_and_place(self, pick: ArmPlan, name: str, radius: float) -> None:
         width, opening = pick.grasp.width, pick.grasp.opening
-        # The carried object sticks out in front of the base: a longer footprint.
         pose = self.base_pose()
         c, s = math.cos(pose[2]), math.sin(pose[2])
-        d = self._tcp_position()[:2] - pose[:2]
-        reach_x = float(c * d[0] + s * d[1]) + radius + 0.03
-        planner = self._planner(reach_x)
+        planner = self._carry_planner(pick, pose, radius)
         occupied = np.array([xy for _, xy in self.placed]).reshape(-1, 2)
         for more in (0.0, 0.05, 0.1, 0.15):  # a little further when the front sticks out
             chosen = planner.place_pose(self.goal_top, self.config.grasp_reach + more,
@@ -579,7 +591,7 @@ class Executor:
                 continue
             if k:
                 self._straight_base(back)
-            self._drive(base_goal, planner, why="carry")
+            self._drive(base_goal, planner, why="carry", rate_scale=CARRY_RATE_SCALE)
             break
         else:
             raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
@@ -616,6 +628,40 @@ class Executor:
         self._run_segment(retreat)
         self._run_segment(stow)
         self._advance(0.5)
+
+    def _carry_planner(self, pick: ArmPlan, pose: np.ndarray, radius: float) -> CarryPlanner:
+        """Footprints while carrying, measured at the lift's end: the base plus any arm body
+        lower than the object's bottom on the full grid; the arm bodies above it and the
+        object on a grid of what stands higher than that bottom."""
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        held = pick.held
+        bottom = float(held.support_z + self._tcp_position()[2] - held.X_WG.translation()[2])
+        low, high = [], []
+        for index in self.plant.GetBodyIndices(self.station.robot.arm):
+            p = self.plant.get_body(index).EvalPoseInWorld(self._plant_context()).translation()
+            d = p[:2] - pose[:2]
+            local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
+            (high if p[2] - LINK_RADIUS > bottom else low).append(local)
+        d = self._tcp_position()[:2] - pose[:2]
+        tool = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+        high += [tool + [radius, radius], tool - [radius, radius]]
+        high = np.array(high)
+        low = np.array(low).reshape(-1, 2)
+        base = Footprint(min(-0.30, float(low[:, 0].min(initial=0.0)) - LINK_RADIUS),
+                         max(0.30, float(low[:, 0].max(initial=0.0)) + LINK_RADIUS),
+                         min(-0.25, float(low[:, 1].min(initial=0.0)) - LINK_RADIUS),
+                         max(0.25, float(low[:, 1].max(initial=0.0)) + LINK_RADIUS))
+        raised = Footprint(float(high[:, 0].min()) - LINK_RADIUS,
+                           float(high[:, 0].max()) + 0.02,
+                           float(high[:, 1].min()) - LINK_RADIUS,
+                           float(high[:, 1].max()) + LINK_RADIUS)
+        high_grid = occupancy_from_geometry(self.known, self.scenario.room,
+                                            min_height=bottom - 0.03)
+        self._event("carry_footprint", base=[round(v, 2) for v in (base.x_min, base.x_max,
+                                                                   base.y_min, base.y_max)],
+                    raised=[round(v, 2) for v in (raised.x_min, raised.x_max, raised.y_min,
+                                                  raised.y_max)], object_bottom=round(bottom, 3))
+        return CarryPlanner(self.grid, base, high_grid, raised)
 
     def _check_place(self, name: str) -> bool:
         X = self.object_pose(name)

@@ -4,10 +4,9 @@
 planning benchmark). The executor drives in between, so its plan is split in two:
 
 - pick (at the grasp pose): approach (RRT) -> descend (straight) -> close -> lift
-  (straight, holding) -> carry posture (RRT, holding), the object held over the front of the
-  base, above the goal top, so the base can drive with it;
-- place (at the goal furniture, after driving): pre-place (RRT, holding) -> lower (straight)
-  -> open -> retreat (straight) -> stow (RRT, free).
+  (straight, holding); the base then drives with the arm as lifted (the carry posture);
+- place (at the goal furniture, after driving): pre-place (straight, else RRT; holding) ->
+  lower (straight) -> open -> retreat (straight) -> stow (RRT, free).
 
 Planning sees only what the head camera saw (PerceivedTarget): the target's cloud, the scene
 cloud as voxel columns, unseen table-top space as occupied, and the furniture boxes. Every
@@ -20,7 +19,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 
 from planning.arm_motion import (
     ArmSegment,
@@ -45,10 +44,6 @@ from planning.timing import TimingConfig
 # seen clutter hides this much behind it (as in benchmarks/planning.py).
 UNSEEN_HEIGHT = 0.3
 CLUTTER_SHADOW = 0.10
-# Carry posture: tool positions tried in the base frame (x forward, y left), metres.
-CARRY_XS = (0.28, 0.36, 0.22, 0.44)
-CARRY_YS = (-0.14, 0.0)
-CARRY_CLEARANCE = 0.12  # object bottom above the highest goal top while carrying
 # Joint velocity and acceleration limits are scaled by this while holding an object.
 HOLDING_RATE_SCALE = 0.4
 
@@ -144,35 +139,16 @@ def _timed(scene: PlanningScene, segment: ArmSegment, held: HeldObject | None,
     return segment
 
 
-def carry_posture(scene: PlanningScene, X_WG: RigidTransform, base_pose: np.ndarray,
-                  tcp_above_bottom: float, carry_top: float, width: float,
-                  q_seed: np.ndarray, rng: np.random.Generator) -> np.ndarray | PlanningFailure:
-    """Arm angles holding the object over the front of the base, its bottom above
-    ``carry_top``, the tool turned with the base (its orientation relative to the base
-    kept as grasped)."""
-    x, y, yaw = base_pose
-    R_base = RotationMatrix.MakeZRotation(yaw)
-    z = max(float(X_WG.translation()[2]), carry_top + CARRY_CLEARANCE + tcp_above_bottom)
-    for cx in CARRY_XS:
-        for cy in CARRY_YS:
-            p = np.array([x, y, 0.0]) + R_base.matrix() @ np.array([cx, cy, 0.0])
-            X = RigidTransform(X_WG.rotation(), [p[0], p[1], z])
-            q = solve_ik(scene, X, width, q_seed, IkConfig(), rng)
-            if not isinstance(q, PlanningFailure):
-                return q
-    return PlanningFailure("unreachable", "no carry posture over the base is reachable")
-
-
 def plan_pick(scene: PlanningScene, q_start: np.ndarray, grasps: list[Grasp],
-              target: PerceivedTarget, base_pose: np.ndarray, carry_top: float,
-              limits, rng: np.random.Generator, config: MotionConfig = MotionConfig(),
+              target: PerceivedTarget, limits, rng: np.random.Generator,
+              config: MotionConfig = MotionConfig(),
               max_grasps: int = 4) -> ArmPlan | PlanningFailure:
-    """Approach, descend, lift and carry posture for the first grasp that works end to end."""
+    """Approach, descend and lift for the first grasp that works end to end."""
     reasons = []
     support_z = target.support.top
     for grasp in grasps[:max_grasps]:
-        plan = _pick_with(scene, np.asarray(q_start, float), grasp, target, base_pose,
-                          carry_top, support_z, limits, rng, config)
+        plan = _pick_with(scene, np.asarray(q_start, float), grasp, target, support_z,
+                          limits, rng, config)
         set_mode(scene, "free")
         if isinstance(plan, ArmPlan):
             return plan
@@ -184,8 +160,7 @@ def plan_pick(scene: PlanningScene, q_start: np.ndarray, grasps: list[Grasp],
 
 
 def _pick_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp,
-               target: PerceivedTarget, base_pose: np.ndarray, carry_top: float,
-               support_z: float, limits, rng: np.random.Generator,
+               target: PerceivedTarget, support_z: float, limits, rng: np.random.Generator,
                config: MotionConfig) -> ArmPlan | PlanningFailure:
     if grasp.q_grasp is None or grasp.q_pregrasp is None:
         return PlanningFailure("unreachable", "the grasp has no IK solution")
@@ -211,24 +186,17 @@ def _pick_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp,
             break
     if isinstance(lift, PlanningFailure):
         return PlanningFailure(lift.kind, f"lift: {lift.reason}")
-    tcp_above_bottom = float(X_WG.translation()[2] - support_z)
-    q_carry = carry_posture(scene, scene.tcp_pose(lift[-1]), base_pose, tcp_above_bottom,
-                            carry_top, width, scene.arm_q(lift[-1]), rng)
-    if isinstance(q_carry, PlanningFailure):
-        return q_carry
-    to_carry = rrt_connect(scene, lift[-1], q_carry, config, rng)
-    if isinstance(to_carry, PlanningFailure):
-        return PlanningFailure(to_carry.kind, f"carry posture: {to_carry.reason}")
+    # The lift's end is the carry posture: moving the arm on (a joint-space path turns the
+    # gripper) lets an object held by two point contacts pivot out of the fingers.
     segments = [ArmSegment("approach", approach, opening, "free"),
                 ArmSegment("descend", descend, opening, "touch_target"),
-                ArmSegment("lift", lift, width, "holding"),
-                ArmSegment("carry_posture", to_carry, width, "holding")]
-    for k, segment in enumerate(segments):
+                ArmSegment("lift", lift, width, "holding")]
+    for segment in segments:
         timed = _timed(scene, segment, held, limits, config)
         if isinstance(timed, PlanningFailure):
             return timed
     set_mode(scene, "free")
-    return ArmPlan(segments, grasp=grasp, held=held, q_end=scene.arm_q(q_carry))
+    return ArmPlan(segments, grasp=grasp, held=held, q_end=scene.arm_q(lift[-1]))
 
 
 def held_in_new_scene(held: HeldObject, X_WG_now: RigidTransform) -> HeldObject:
@@ -244,61 +212,81 @@ def held_in_new_scene(held: HeldObject, X_WG_now: RigidTransform) -> HeldObject:
 
 def plan_place(scene: PlanningScene, q_start: np.ndarray, width: float, opening: float,
                held: HeldObject, place_xy: np.ndarray, surface_z: float, q_stow: np.ndarray,
-               limits, rng: np.random.Generator,
-               config: MotionConfig = MotionConfig()) -> ArmPlan | PlanningFailure:
-    """Pre-place, lower, (open), retreat and stow from the carry posture at the goal."""
-    set_mode(scene, "holding", held)
-    q_now = scene.full_q(np.asarray(q_start, float), width)
-    found = None
+               limits, rng: np.random.Generator, config: MotionConfig = MotionConfig(),
+               max_poses: int = 4) -> ArmPlan | PlanningFailure:
+    """Pre-place, lower, (open), retreat and stow from the carry posture at the goal, for
+    the first place pose (lift height x yaw about the vertical) that works end to end."""
+    reasons = []
     for height in (config.lift_height, 0.5 * config.lift_height):
         for yaw_deg in config.place_yaws_deg:
+            set_mode(scene, "holding", held)
             X_place = place_pose(held.X_WG, held.points, place_xy, surface_z, config.place_drop,
                                  math.radians(yaw_deg), held.support_z)
             q_pre = solve_ik(scene, translated(X_place, [0.0, 0.0, height]), width,
                              np.asarray(q_start, float), IkConfig(), rng)
             if isinstance(q_pre, PlanningFailure):
                 continue
-            if not isinstance(solve_ik(scene, X_place, width, scene.arm_q(q_pre), IkConfig(),
-                                       rng), PlanningFailure):
-                found = (X_place, q_pre)
+            plan = _place_with(scene, q_start, width, opening, held, X_place, q_pre, q_stow,
+                               limits, rng, config)
+            set_mode(scene, "free")
+            if isinstance(plan, ArmPlan):
+                plan.place_xy = place_xy
+                return plan
+            reasons.append(plan)
+            if len(reasons) >= max_poses:
                 break
-        if found is not None:
+        if len(reasons) >= max_poses:
             break
-    if found is None:
-        set_mode(scene, "free")
+    set_mode(scene, "free")
+    if not reasons:
         return PlanningFailure("unreachable", "no reachable place pose")
-    X_place, q_pre = found
-    to_pre = rrt_connect(scene, q_now, q_pre, config, rng)
+    return PlanningFailure(reasons[0].kind, f"{len(reasons)} place poses tried; first: "
+                                            f"{reasons[0].reason}")
+
+
+def _place_with(scene: PlanningScene, q_start: np.ndarray, width: float, opening: float,
+                held: HeldObject, X_place: RigidTransform, q_pre: np.ndarray,
+                q_stow: np.ndarray, limits, rng: np.random.Generator,
+                config: MotionConfig) -> ArmPlan | PlanningFailure:
+    set_mode(scene, "holding", held)
+    q_now = scene.full_q(np.asarray(q_start, float), width)
+    to_pre = cartesian_move(scene, q_now, scene.tcp_pose(q_pre), width, config, rng)
+    if isinstance(to_pre, PlanningFailure):  # straight keeps the orientation (see pick)
+        to_pre = rrt_connect(scene, q_now, q_pre, config, rng)
     if isinstance(to_pre, PlanningFailure):
-        set_mode(scene, "free")
         return PlanningFailure(to_pre.kind, f"to pre-place: {to_pre.reason}")
     lower = cartesian_move(scene, q_pre, X_place, width, config, rng)
     if isinstance(lower, PlanningFailure):
-        set_mode(scene, "free")
         return PlanningFailure(lower.kind, f"lower: {lower.reason}")
     set_mode(scene, "touch_target")
     q_open = lower[-1].copy()
     q_open[scene.finger_indices] = scene.full_q(np.zeros(7), opening)[scene.finger_indices]
-    retreat_to = translated(X_place, -config.pregrasp_distance * X_place.rotation().matrix()[:, 2])
-    retreat = cartesian_move(scene, q_open, retreat_to, opening, config, rng)
+    retreat = None
+    for back in (config.pregrasp_distance, 0.5 * config.pregrasp_distance):
+        retreat_to = translated(X_place, -back * X_place.rotation().matrix()[:, 2])
+        retreat = cartesian_move(scene, q_open, retreat_to, opening, config, rng)
+        if not isinstance(retreat, PlanningFailure):
+            break
     if isinstance(retreat, PlanningFailure):
-        set_mode(scene, "free")
         return PlanningFailure(retreat.kind, f"retreat: {retreat.reason}")
-    set_mode(scene, "free")
+    stow_mode = "free"
+    set_mode(scene, stow_mode)
     stow = rrt_connect(scene, retreat[-1], scene.full_q(q_stow, opening), config, rng)
+    if isinstance(stow, PlanningFailure):  # the pads may still touch the placed object
+        stow_mode = "touch_target"
+        set_mode(scene, stow_mode)
+        stow = rrt_connect(scene, retreat[-1], scene.full_q(q_stow, opening), config, rng)
     if isinstance(stow, PlanningFailure):
         return PlanningFailure(stow.kind, f"stow: {stow.reason}")
     segments = [ArmSegment("preplace", to_pre, width, "holding"),
                 ArmSegment("lower", lower, width, "holding"),
                 ArmSegment("retreat", retreat, opening, "touch_target"),
-                ArmSegment("stow", stow, opening, "free")]
+                ArmSegment("stow", stow, opening, stow_mode)]
     for segment in segments:
         timed = _timed(scene, segment, held, limits, config)
         if isinstance(timed, PlanningFailure):
-            set_mode(scene, "free")
             return timed
-    set_mode(scene, "free")
-    return ArmPlan(segments, held=held, q_end=np.asarray(q_stow, float), place_xy=place_xy)
+    return ArmPlan(segments, held=held, q_end=np.asarray(q_stow, float))
 
 
 def plan_stow(scene: PlanningScene, q_start: np.ndarray, width: float, q_stow: np.ndarray,

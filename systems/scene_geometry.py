@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from planning.navigation import OccupancyGrid
+from planning.navigation import BasePlanner, Footprint, OccupancyGrid
 from planning.obstacles import ObstacleBox
 from systems.furniture import FurniturePiece
 from systems.layout import Layout
@@ -46,11 +46,32 @@ def room_boxes(room: RoomConfig) -> list[ObstacleBox]:
 
 
 def occupancy_from_geometry(boxes: list[ObstacleBox], room: RoomConfig,
-                            resolution: float = 0.05) -> OccupancyGrid:
+                            resolution: float = 0.05, min_height: float = 0.02
+                            ) -> OccupancyGrid:
+    """The room's occupancy grid; ``min_height`` > 0 leaves out what is lower (a grid for a
+    part of the robot that passes over table tops)."""
     sx, sy = room.size
     t = room.wall_thickness
     return OccupancyGrid.from_boxes(boxes, (-sx / 2 - t, -sy / 2 - t, sx / 2 + t, sy / 2 + t),
-                                    resolution)
+                                    resolution, min_height=min_height)
+
+
+class CarryPlanner(BasePlanner):
+    """Base planning while an object is carried out in front, above the furniture tops.
+
+    The base (and any arm part below the carried object's bottom) must clear everything on
+    the full grid; the raised part (arm and object) only what stands higher than that
+    bottom, so the robot can drive up to a desk with the object held over its top."""
+
+    def __init__(self, grid: OccupancyGrid, base: Footprint, high_grid: OccupancyGrid,
+                 raised: Footprint):
+        super().__init__(grid, base)
+        self.raised = BasePlanner(high_grid, raised)
+        self.blocked = self.blocked | self.raised.blocked
+        self._any_free = ~np.all(self.blocked, axis=0)
+
+    def pose_free(self, pose) -> bool:
+        return super().pose_free(pose) and self.raised.pose_free(pose)
 
 
 def top_box(piece: FurniturePiece) -> ObstacleBox:
