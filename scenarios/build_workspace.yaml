@@ -57,3 +57,7 @@ executor:
   enabled: true
   grasp_mode: physics
   snapshot_camera: room
+# The episode as a Meshcat replay in report.html (docs/evaluation.md: about 3-5 MB, no
+# measurable time).
+output:
+  replay: true

@@ -37,3 +37,7 @@ perception: !OraclePerception {}
 executor:
   enabled: true
   grasp_mode: physics
+# The episode as a Meshcat replay in report.html (docs/evaluation.md: about 3-5 MB, no
+# measurable time).
+output:
+  replay: true

@@ -4,12 +4,13 @@
 # The sweep replaces `room` and `sample_objects` (the scene), `random_seed` (the layout),
 # `task.goal` (the task) and `perception` (the method).
 random_seed: 1
+# Furniture stands free with at least 1.2 m around it, so the base has room for viewpoints.
 room:
-  size: [5.0, 4.0]
+  size: [6.0, 5.0]
   furniture:
-    - {name: table, kind: table, xy: [0.9, -0.6], yaw_deg: 0}
-    - {name: counter, kind: counter, xy: [-0.9, -1.65], yaw_deg: 0}
-    - {name: goal_table, kind: side_table, xy: [-1.6, 1.3]}
+    - {name: table, kind: table, xy: [1.1, -0.7], yaw_deg: 0}
+    - {name: counter, kind: counter, xy: [-1.3, -2.1], yaw_deg: 0}
+    - {name: goal_table, kind: side_table, xy: [-1.9, 1.6]}
 # Scene 1's objects at layout 1 (random poses on the table and the counter).
 sample_objects:
   - {count: 1, categories: [mug], surfaces: [table, counter]}
@@ -19,8 +20,8 @@ sample_objects:
   - {count: 1, categories: [towel], surfaces: [table, counter]}
   - {count: 3, categories: [book, box, bowl, remote, candle], surfaces: [table, counter]}
 robot:
-  base_xy: [-0.4, 0.2]
-  base_yaw_deg: -45
+  base_xy: [-0.3, 0.4]
+  base_yaw_deg: -60
   head_tilt_deg: 30
 cameras:
   head:
