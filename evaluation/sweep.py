@@ -191,7 +191,8 @@ def expand(config: SweepConfig, source: str, base: Path, out_dir: Path) -> typin
 
 # --------------------------------------------------------------------------- the results log
 def read_results(out_dir: Path) -> typing.Dict[str, dict]:
-    """Records of results.jsonl by trial id; a torn last line (a kill mid-write) is skipped."""
+    """Records of results.jsonl by trial id, the latest winning (a --retry-failed rerun); a
+    torn last line (a kill mid-write) is skipped."""
     records: typing.Dict[str, dict] = {}
     path = Path(out_dir) / RESULTS
     if not path.is_file():
@@ -202,7 +203,7 @@ def read_results(out_dir: Path) -> typing.Dict[str, dict]:
         except json.JSONDecodeError:
             continue
         if isinstance(record, dict) and "id" in record:
-            records.setdefault(record["id"], record)
+            records[record["id"]] = record
     return records
 
 

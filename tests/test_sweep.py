@@ -11,7 +11,7 @@ import pytest
 
 from evaluation.aggregate import rates, row_from_run, rows_from_sweep
 from evaluation.executors import run_local
-from evaluation.sweep import RESULTS, load_sweep
+from evaluation.sweep import RESULTS, ResultsLog, load_sweep, pending_trials, read_results
 from systems import ScenarioError
 from systems.outcomes import GoalOutcome, SubTaskOutcome
 from tests.conftest import REPO, SWEEP_FILES
@@ -196,3 +196,18 @@ def test_cli_bad_options_are_one_line_errors(tmp_path: Path) -> None:
     result = runner.invoke(app, ["report", str(tmp_path)])
     assert result.exit_code == 0 and (tmp_path / "report.html").is_file()
     assert (tmp_path / "summary.json").is_file() and (tmp_path / "subtasks.csv").is_file()
+
+
+def test_retry_failed_reruns_only_failed_trials_and_the_latest_record_wins(tmp_path: Path) -> None:
+    sweep = load_sweep(_sweep_file(tmp_path), tmp_path / "out")
+    out = tmp_path / "out"
+    log = ResultsLog(out)
+    first, second = sweep.trials[0], sweep.trials[1]
+    log.append({"id": first.trial_id, "status": "ok"})
+    log.append({"id": second.trial_id, "status": "failed", "error": "boom"})
+    assert [t.trial_id for t in pending_trials(sweep, out, log)] == [
+        t.trial_id for t in sweep.trials[2:]]
+    again = pending_trials(sweep, out, log, retry_failed=True)
+    assert [t.trial_id for t in again] == [second.trial_id] + [t.trial_id for t in sweep.trials[2:]]
+    log.append({"id": second.trial_id, "status": "ok"})
+    assert read_results(out)[second.trial_id]["status"] == "ok"
