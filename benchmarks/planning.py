@@ -245,34 +245,34 @@ def run_problem(index: int, seed: int) -> ProblemResult:
 
     # -- perception and grasp planning from the standoff pose; where no grasp is found
     # the robot moves on to another standoff (as the executor would) and looks again.
-    views = [standoff]
+    pose: np.ndarray | None = standoff
     position = standoff
+    visited: list[np.ndarray] = []
     attempt: _View | None = None
-    while views:
-        pose = views.pop(0)
-        if attempt is not None:  # drive there from where it stands
-            if not _drive(result, planner, position, pose, furniture):
-                continue
+    while pose is not None and len(visited) < MAX_VIEWS:
+        if visited and not _drive(result, planner, position, pose, furniture):
+            visited.append(pose)  # cannot get there: the next one
+        else:
             position = pose
-        view = _perceive(result, scenario, layout, target, pose, furniture, known, seed)
-        if attempt is None and len(view.object_points) < MIN_TARGET_POINTS:
-            result.target_points = len(view.object_points)
-            result.outcome = "not_visible"
-            result.reason = f"{len(view.object_points)} target pixels"
-            return result
-        first = attempt is None
-        attempt = view
-        result.views += 1
-        if first:
-            result.target_points = len(view.object_points)
-        if len(view.object_points) < MIN_TARGET_POINTS:
-            continue
-        if not isinstance(view.grasps, PlanningFailure):
-            break
-        if first:
-            candidates = view.grasps.grasps if isinstance(view.grasps, UnreachableGrasps) else ()
-            views = alternative_standoffs(planner, target.xyz[:2], pose, grasps=candidates,
-                                          distance=GRASP_REACH, count=MAX_VIEWS - 1)
+            view = _perceive(result, scenario, layout, target, pose, furniture, known, seed)
+            if attempt is None:
+                result.target_points = len(view.object_points)
+                if len(view.object_points) < MIN_TARGET_POINTS:
+                    result.outcome = "not_visible"
+                    result.reason = f"{len(view.object_points)} target pixels"
+                    return result
+            visited.append(pose)
+            result.views += 1
+            if len(view.object_points) >= MIN_TARGET_POINTS or attempt is None:
+                attempt = view
+            if not isinstance(attempt.grasps, PlanningFailure):
+                break
+        # the next standoff, from what the latest failure says (out-of-reach grasps)
+        latest = attempt.grasps
+        candidates = latest.grasps if isinstance(latest, UnreachableGrasps) else ()
+        options = alternative_standoffs(planner, target.xyz[:2], position, grasps=candidates,
+                                        distance=GRASP_REACH, count=1, visited=visited)
+        pose = options[0] if options else None
     view = attempt
     grasps = view.grasps
     if isinstance(grasps, PlanningFailure):
@@ -292,10 +292,11 @@ def run_problem(index: int, seed: int) -> ProblemResult:
     if isinstance(place, PlanningFailure):  # the table is full: put it back where it was
         place = centre[:2]
     prng = np.random.default_rng(seed + 2)
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), time.process_time()
     plan = plan_pick_and_place(scene, STOW, grasps.grasps, object_points, place, table.top,
                                support_z=table.top, rng=prng)
     result.times["arm"] = time.perf_counter() - tic
+    result.times["arm_cpu"] = time.process_time() - cpu  # what it costs on a loaded machine
     if isinstance(plan, PlanningFailure):
         result.outcome = "ik" if plan.kind == "unreachable" else "path"
         result.ik_ok = plan.kind != "unreachable"
@@ -504,7 +505,7 @@ def summarize(results: list[ProblemResult]) -> dict:
     free = sum(r.trajectories_free for r in timed)
     base = [r for r in results if r.base_collision_free is not None]
     phases = {}
-    for key in ("grasp", "grasp_ik", "arm", "arm_ik", "arm_free_space", "arm_straight",
+    for key in ("grasp", "grasp_ik", "arm", "arm_cpu", "arm_ik", "arm_free_space", "arm_straight",
                 "timing", "base_astar", "base_toppra", "render", "scene", "truth_check"):
         phases[key] = _stats([r.times[key] for r in results if key in r.times])
     categories: dict[str, list[int]] = {}
@@ -604,7 +605,7 @@ def main() -> None:
                 traceback.print_exc()
         results.append(result)
         if not args.quiet:
-            total = sum(result.times.values())
+            total = sum(v for k, v in result.times.items() if not k.endswith("_cpu"))
             print(f"[{index + 1}/{len(seeds)}] seed {seed} {result.category}: {result.outcome}"
                   f" {result.reason[:90]} views {result.views} ({total:.1f} s)", flush=True)
     summary = summarize(results)

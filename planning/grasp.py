@@ -262,7 +262,8 @@ def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
                           reference_xy: Sequence[float] = ARM_MOUNT_XY,
                           extra: Sequence[float] = (0.0, 0.05, 0.1, 0.15, 0.2),
                           min_turn_deg: float = 40.0, min_shift: float = 0.1,
-                          count: int = 3) -> list[np.ndarray]:
+                          count: int = 3, visited: Sequence[Sequence[float]] = (),
+                          ) -> list[np.ndarray]:
     """Other free base poses to grasp the target from, best first, after a grasp failed.
 
     A real executor moves the base rather than give up. First, for each grasp that was
@@ -272,9 +273,10 @@ def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
     straight out along it. Then poses facing the target from other headings (a view round
     occluders, onto another side of the object, with other unseen space), the smallest turn
     first, ``distance`` (or, where blocked, ``distance + extra[k]``) from it; last, the
-    current heading from 0.1 m further and nearer. Every pose is on ``planner``'s lattice,
-    free, and turned ``min_turn_deg`` from ``current`` and the others (the grasp-facing and
-    nearer/further poses: or moved ``min_shift`` metres).
+    current heading from ``distance``, 0.1 m further and nearer. Every pose is on
+    ``planner``'s lattice, free, and turned ``min_turn_deg`` from ``current``, the
+    ``visited`` poses and the others (the grasp-facing and nearer/further poses: or moved
+    ``min_shift`` metres).
     """
     target = np.asarray(target_xy, dtype=float)[:2]
     ref = np.asarray(reference_xy, dtype=float)
@@ -295,7 +297,7 @@ def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
         pose = np.array([*planner.grid.center(row, col), yaw])
         return pose if planner.state_free(pose) and planner.pose_free(pose) else None
 
-    taken = [np.asarray(current, dtype=float)]
+    taken = [np.asarray(current, dtype=float)] + [np.asarray(p, dtype=float) for p in visited]
     chosen: list[np.ndarray] = []
 
     def take(pose: np.ndarray | None, shift: float = min_shift) -> bool:
@@ -321,7 +323,7 @@ def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
     for h in order:
         if turn(h * planner.bin_width, float(current[2])) >= min_turn:
             any(take(free_pose(target, h, more), math.inf) for more in extra)
-    for more in (0.1, -0.1, 0.2):
+    for more in (0.0, 0.1, -0.1, 0.2):
         take(free_pose(target, h_now, more))
     return chosen
 
@@ -639,7 +641,10 @@ def _inside_furniture(R: np.ndarray, tcp: np.ndarray, openings: np.ndarray,
     inside = np.zeros(len(tcp), dtype=bool)
     if not furniture or not len(tcp):
         return inside
-    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    # Corners, and points along the long (z) edges: a 7 cm pad can pierce a 3 cm table top
+    # with all its corners outside.
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1)
+                      for k in (-1.0, -0.5, 0.0, 0.5, 1.0)], float)
     closed = gripper.boxes(0.0)
     shift = np.array([gripper.finger_position(w) for w in openings])  # (K,)
     local = []
@@ -649,7 +654,7 @@ def _inside_furniture(R: np.ndarray, tcp: np.ndarray, openings: np.ndarray,
         if name.startswith("finger"):
             centres[:, 1] += np.sign(centre[1]) * shift
         local.append(centres[:, None, :] + signs[None] * (size / 2 + margin))
-    local = np.concatenate(local, axis=1)  # (K, 32, 3)
+    local = np.concatenate(local, axis=1)  # (K, 4 boxes x 20 points, 3)
     world = np.einsum("kij,knj->kni", R, local) + tcp[:, None, :]
     for box in furniture:
         inside |= box.contains(world.reshape(-1, 3)).reshape(len(tcp), -1).any(axis=1)
