@@ -295,6 +295,7 @@ def test_cli_evaluates_a_checkpoint(dataset: Path, random_checkpoint: Path, tmp_
     assert result.exit_code == 0, result.output
     figures = json.loads(out.read_text())
     assert figures["backend"] == "affordx" and figures["images"] == 10
+    assert figures["image_ids"] == list(range(10))  # --limit: the first 10 by id
     entries = json.loads(pred.read_text())
     assert len(entries) == figures["detections"] > 0
     assert {e["image_id"] for e in entries} <= set(range(10))

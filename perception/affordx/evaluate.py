@@ -276,6 +276,8 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
         "map50_mask": _round(mean_defined(r["ap50_mask"] for r in rows)),
         "groups": groups,
         "per_task": rows,
+        # What was evaluated (all of the split unless --limit): recomputing elsewhere needs it.
+        "image_ids": [image.image_id for image in eval_set.images],
     }
     for row in rows:
         row["ap50_box"], row["ap50_mask"] = _round(row["ap50_box"]), _round(row["ap50_mask"])
