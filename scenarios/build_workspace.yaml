@@ -4,7 +4,7 @@
 # backend (the oracle here; Afford-X with `perception: !AffordXPerception {}`), drives to a
 # viewpoint, re-perceives, grasps, carries it to the desk and puts it down.
 # The serving objects (phone, pen, candle, pencil cup, mug / cup) are placed at random on the
-# table, side table and counter, so `--scenario-text '{random_seed: N}'` gives a new layout;
+# table and the side table, so `--scenario-text '{random_seed: N}'` gives a new layout;
 # distractors (bowl, plate, sponge, bottle, book) serve none of the sub-tasks.
 random_seed: 7
 room:
@@ -15,12 +15,12 @@ room:
     - {name: shelf, kind: shelf, xy: [-0.6, 2.25], yaw_deg: 0}
     - {name: side_table, kind: side_table, xy: [0.9, 1.2]}
     - {name: counter, kind: counter, xy: [-1.8, -2.15]}
-sample_objects:
+sample_objects:  # serving objects on the two free-standing pieces (reachable all round)
   - {count: 1, categories: [phone], surfaces: [table, side_table]}
-  - {count: 1, categories: [pen], surfaces: [table, counter]}
-  - {count: 1, categories: [candle], surfaces: [table, side_table, counter]}
-  - {count: 1, categories: [pencil_cup], surfaces: [table, counter]}
-  - {count: 1, categories: [mug, cup], surfaces: [table, side_table, counter]}
+  - {count: 1, categories: [pen], surfaces: [table]}
+  - {count: 1, categories: [candle], surfaces: [table, side_table]}
+  - {count: 1, categories: [pencil_cup], surfaces: [table]}
+  - {count: 1, categories: [mug, cup], surfaces: [table, side_table]}
   - {count: 3, categories: [bowl, plate, sponge, bottle], surfaces: [table, counter]}
   - {count: 2, categories: [book, box, bowl], surfaces: [shelf]}
 robot:

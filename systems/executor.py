@@ -88,9 +88,11 @@ HEAD_HEIGHT = 1.39  # head_tilt joint above the floor (afx_base.urdf)
 HEAD_X = -0.17  # head_tilt joint along the base's x
 LOOK_TILT_DEG = 28.0  # head tilt while searching: tables 1-4 m away in view
 MIN_OBJECT_POINTS = 30
+MAX_REACH = 0.62  # m, arm mount to target beyond which the base moves closer to grasp
 MATCH_RADIUS = 0.2  # m: a detection this near the target's last position is the target
 SETTLE_S = 0.2
 GRIPPER_CLOSE_S = 0.8
+GOAL_CLEARANCE = 0.06  # m: the carried object's bottom above the goal top at least
 CARRY_RATE_SCALE = 0.4  # base velocity and acceleration limits while carrying
 LINK_RADIUS = 0.07  # m around each arm body's origin, for the carrying footprint
 SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
@@ -467,7 +469,7 @@ class Executor:
         with self._phase("viewpoint"):
             pose = self.planner.standoff_pose(target_xyz[:2], self.scenario.planning.standoff_distance,
                                               HEAD_CAMERA_XY, prefer_xy=self.base_pose()[:2],
-                                              extra=(0.0, 0.05, 0.1, 0.15))
+                                              extra=(0.0, 0.05, 0.1, 0.15, 0.25, 0.35))
             if isinstance(pose, PlanningFailure):
                 raise SubTaskFailure("no_viewpoint", pose.reason)
             self._drive(pose, why="viewpoint")
@@ -479,6 +481,14 @@ class Executor:
                 if match is None:
                     raise SubTaskFailure("lost", "the target is not seen from the viewpoint")
                 target_xyz = match.centroid
+                reach = float(np.linalg.norm(mount_xy(self.base_pose()) - target_xyz[:2]))
+                if reach > MAX_REACH:  # seen from afar: closer, with the arm's mount in reach
+                    self._approach_for_grasp(target_xyz)
+                    frame, candidates = self._perceive(task, set())
+                    match = _nearest(candidates, target_xyz, choice.name)
+                    if match is None:
+                        raise SubTaskFailure("lost", "the target is not seen from the grasp pose")
+                    target_xyz = match.centroid
                 target = self._target_view(frame, match)
             placement = RobotPlacement.mobile(*self.base_pose(), float(self._head_tilt()))
             with self._phase("grasp_planning"):
@@ -497,8 +507,9 @@ class Executor:
                 raise SubTaskFailure("no_grasp", grasps.reason)
             ranked = rank_for_holding(grasps.grasps, target.object_points)
             with self._phase("motion_planning"):
+                clear = self.goal_top.top + GOAL_CLEARANCE - target.support.top
                 pick = plan_pick(scene, self.arm_q(), ranked, target,
-                                 self._arm_limits(scene), self.rng)
+                                 self._arm_limits(scene), self.rng, min_lift=clear)
             if isinstance(pick, PlanningFailure):
                 self._event("pick_plan", object=choice.name, ok=False, reason=pick.reason)
                 raise SubTaskFailure(pick.kind, f"pick: {pick.reason}")
@@ -522,6 +533,15 @@ class Executor:
         if not outcome.place:
             raise SubTaskFailure("place", "the object does not rest on the goal top")
         self.placed.append((choice.name, self.object_pose(choice.name).translation()[:2].copy()))
+
+    def _approach_for_grasp(self, target_xyz: np.ndarray) -> None:
+        pose = self.planner.standoff_pose(target_xyz[:2], self.config.grasp_reach, ARM_MOUNT_XY,
+                                          prefer_xy=self.base_pose()[:2],
+                                          extra=(0.0, 0.05, 0.1))
+        if isinstance(pose, PlanningFailure):
+            raise SubTaskFailure("unreachable", f"no grasp pose: {pose.reason}")
+        self._drive(pose, why="grasp pose")
+        self._set_head(self._look_tilt(target_xyz))
 
     def _head_tilt(self) -> float:
         return float(self.plant.GetPositions(self._plant_context(), self.station.robot.base)[3])
@@ -709,11 +729,13 @@ def decomposed_subtasks(scenario: Scenario, run: RunDirectory, layout, source: s
     """
     from systems.decomposition import decompose_task
 
+    rounds = scenario.executor.repeat
     if scenario.task.goal.strip() in load_knowledge_base():
         run.event("decomposition", requested="single_task", backend_used="single_task",
-                  goal=scenario.task.goal, subtasks=[{"task": scenario.task.goal.strip()}])
-        return [scenario.task.goal.strip()]
+                  goal=scenario.task.goal, subtasks=[{"task": scenario.task.goal.strip()}],
+                  rounds=rounds)
+        return [scenario.task.goal.strip()] * rounds
     result = decompose_task(scenario, source=source, layout=layout, run=run)
     if not result.subtasks:
         raise SubTaskFailure("decomposition", result.error or "the goal gave no sub-tasks")
-    return [subtask.task for subtask in result.subtasks]
+    return [subtask.task for subtask in result.subtasks] * rounds

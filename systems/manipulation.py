@@ -141,14 +141,15 @@ def _timed(scene: PlanningScene, segment: ArmSegment, held: HeldObject | None,
 
 def plan_pick(scene: PlanningScene, q_start: np.ndarray, grasps: list[Grasp],
               target: PerceivedTarget, limits, rng: np.random.Generator,
-              config: MotionConfig = MotionConfig(),
-              max_grasps: int = 4) -> ArmPlan | PlanningFailure:
-    """Approach, descend and lift for the first grasp that works end to end."""
+              config: MotionConfig = MotionConfig(), max_grasps: int = 4,
+              min_lift: float = 0.0) -> ArmPlan | PlanningFailure:
+    """Approach, descend and lift for the first grasp that works end to end; the lift
+    raises the object at least ``min_lift`` (to clear a higher goal top while carrying)."""
     reasons = []
     support_z = target.support.top
     for grasp in grasps[:max_grasps]:
         plan = _pick_with(scene, np.asarray(q_start, float), grasp, target, support_z,
-                          limits, rng, config)
+                          limits, rng, config, min_lift)
         set_mode(scene, "free")
         if isinstance(plan, ArmPlan):
             return plan
@@ -161,7 +162,7 @@ def plan_pick(scene: PlanningScene, q_start: np.ndarray, grasps: list[Grasp],
 
 def _pick_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp,
                target: PerceivedTarget, support_z: float, limits, rng: np.random.Generator,
-               config: MotionConfig) -> ArmPlan | PlanningFailure:
+               config: MotionConfig, min_lift: float = 0.0) -> ArmPlan | PlanningFailure:
     if grasp.q_grasp is None or grasp.q_pregrasp is None:
         return PlanningFailure("unreachable", "the grasp has no IK solution")
     opening, width = grasp.opening, grasp.width
@@ -179,7 +180,8 @@ def _pick_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp,
     q_closed = descend[-1].copy()
     q_closed[scene.finger_indices] = scene.full_q(np.zeros(7), width)[scene.finger_indices]
     lift = None
-    for height in (config.lift_height, 0.5 * config.lift_height):
+    heights = (max(config.lift_height, min_lift), max(0.5 * config.lift_height, min_lift))
+    for height in dict.fromkeys(heights):
         lift = cartesian_move(scene, q_closed, translated(X_WG, [0.0, 0.0, height]), width,
                               config, rng)
         if not isinstance(lift, PlanningFailure):

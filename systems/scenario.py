@@ -330,6 +330,9 @@ class ExecutorConfig:
     snapshot_camera: str = ""
     # Simulated seconds one sub-task may take before it is abandoned.
     max_subtask_sim_s: float = 150.0
+    # Run the goal's sub-tasks this many times: each round takes the best object left (the
+    # paper's preference-elimination experiment: the chosen one is removed, ask again).
+    repeat: int = 1
 
 
 # --------------------------------------------------------------------------- task, output
@@ -574,7 +577,7 @@ def _validate_executor(scenario: Scenario, source: str) -> None:
     ex = scenario.executor
     _require(ex.grasp_mode in GRASP_MODES, source, "executor.grasp_mode",
              f"unknown grasp mode {ex.grasp_mode!r} (expected {' or '.join(GRASP_MODES)})")
-    for name in ("max_objects", "max_grasps"):
+    for name in ("max_objects", "max_grasps", "repeat"):
         _require(1 <= getattr(ex, name) <= 10, source, f"executor.{name}", "must be 1 to 10")
     _require(0 <= ex.look_around_views <= 16, source, "executor.look_around_views",
              "must be 0 to 16")
