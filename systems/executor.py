@@ -656,12 +656,16 @@ class Executor:
         c, s = math.cos(pose[2]), math.sin(pose[2])
         held = pick.held
         bottom = float(held.support_z + self._tcp_position()[2] - held.X_WG.translation()[2])
-        low, high = [], []
+        low, high, lowest = [], [], bottom
         for index in self.plant.GetBodyIndices(self.station.robot.arm):
             p = self.plant.get_body(index).EvalPoseInWorld(self._plant_context()).translation()
             d = p[:2] - pose[:2]
             local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
-            (high if p[2] - LINK_RADIUS > bottom else low).append(local)
+            if p[2] - LINK_RADIUS > bottom - 0.06:  # the wrist beside the object: raised
+                high.append(local)
+                lowest = min(lowest, p[2] - LINK_RADIUS)
+            else:
+                low.append(local)
         d = self._tcp_position()[:2] - pose[:2]
         tool = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
         high += [tool + [radius, radius], tool - [radius, radius]]
@@ -676,7 +680,7 @@ class Executor:
                            float(high[:, 1].min()) - LINK_RADIUS,
                            float(high[:, 1].max()) + LINK_RADIUS)
         high_grid = occupancy_from_geometry(self.known, self.scenario.room,
-                                            min_height=bottom - 0.03)
+                                            min_height=lowest - 0.02)
         self._event("carry_footprint", base=[round(v, 2) for v in (base.x_min, base.x_max,
                                                                    base.y_min, base.y_max)],
                     raised=[round(v, 2) for v in (raised.x_min, raised.x_max, raised.y_min,
