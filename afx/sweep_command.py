@@ -15,6 +15,8 @@ from evaluation.report import write_report
 from evaluation.sweep import load_sweep
 from systems import ScenarioError
 
+EXIT_INTERRUPTED = 130  # as a shell reports SIGINT
+
 
 def sweep(
     sweep_file: Path = typer.Argument(..., help="Sweep YAML (see scenarios/grasp_trials.yaml)."),
@@ -79,6 +81,9 @@ def sweep(
                                 on_skip=lambda n: progress.update(bar, advance=n))
         except SweepLocked as error:
             fail(str(error))
+        except KeyboardInterrupt:
+            fail(f"interrupted; finished trials are kept in {out / 'results.jsonl'}: rerun the "
+                 "same command to resume", EXIT_INTERRUPTED)
     report = write_report(out)
     console.print(f"done: {summary.ran} trials run ({summary.failed} failed), {summary.skipped} "
                   f"already finished, in {summary.wall_time_s:.1f} s; report: {report}")

@@ -10,7 +10,7 @@ room:
   furniture:
     - {name: table, kind: table, xy: [1.1, -0.7], yaw_deg: 0}
     - {name: counter, kind: counter, xy: [-1.3, -2.1], yaw_deg: 0}
-    - {name: goal_table, kind: side_table, xy: [-1.9, 1.6]}
+    - {name: goal_table, kind: side_table, xy: [-1.5, 1.2]}
 # Scene 1's objects at layout 1 (random poses on the table and the counter).
 sample_objects:
   - {count: 1, categories: [mug], surfaces: [table, counter]}
