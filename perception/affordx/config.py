@@ -38,7 +38,7 @@ class ModelConfig:
     mask_dim: int = 64
     input_width: int = 320
     input_height: int = 240
-    levels: tuple[int, ...] = (16, 32)  # strides whose tokens enter the transformer
+    levels: tuple[int, ...] = (32,)  # strides whose tokens enter the transformer
     verb_attention: bool = True
     bi_fusion: bool = True
     two_stage: bool = True  # reference boxes of the queries from the encoder's dense proposals
@@ -86,6 +86,7 @@ class DistillConfig:
     cluster_weight: float = 1.0
     soft_target_weight: float = 1.0
     unseen_similarity: float = 0.5  # below it an unseen task keeps its raw pronoun feature
+    prefill_batches: int = 40  # teacher batches that fill the bank before distilling (2x after)
 
 
 @dataclass
@@ -96,6 +97,7 @@ class StageConfig:
     steps: int = 1000
     lr: float = 3e-4
     init_from: str = ""  # a finished earlier stage whose weights start this one
+    minutes: float = 0.0  # wall-clock cap (0: none); the stage ends early and saves its final
 
 
 @dataclass
@@ -112,6 +114,7 @@ class TrainConfig:
     own_task_fraction: float = 0.4  # the task the image was composed for
     serving_task_fraction: float = 0.4  # a seen task some annotated object serves
     # the rest: any seen task (mostly negatives)
+    train_groups: int = 0  # use the first N finished train scene groups (0: all)
     augment: bool = True
     crop_min: float = 0.7  # smallest crop side, as a fraction of the feature map
     min_kept_fraction: float = 0.3  # a cropped object keeps at least this share of its box
@@ -194,15 +197,30 @@ def train_config_from_dict(data: dict[str, Any], source: str = "<config>") -> Tr
     return validate_train_config(_build(TrainConfig, data or {}, "", source), source)
 
 
-def load_train_config(path: str | Path) -> TrainConfig:
-    """Read a training config YAML (safe loader) into a validated ``TrainConfig``."""
+def _merge(base: Any, over: Any) -> Any:
+    if isinstance(base, dict) and isinstance(over, dict):
+        return {**base, **{k: _merge(base.get(k), v) for k, v in over.items()}}
+    return over
+
+
+def _yaml(text: str, source: str) -> Any:
+    try:
+        return yaml.safe_load(text) or {}
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{source}: not valid YAML ({str(error).splitlines()[0]})") from None
+
+
+def load_train_config(path: str | Path, overrides: str = "") -> TrainConfig:
+    """Read a training config YAML (safe loader), merge ``overrides`` (YAML) over it, validate."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: no such training config file")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{path}: not valid YAML ({str(error).splitlines()[0]})") from None
+    data = _yaml(path.read_text(encoding="utf-8"), str(path))
+    if overrides:
+        extra = _yaml(overrides, "--set")
+        if not isinstance(extra, dict):
+            raise ConfigError("--set: expected a YAML mapping such as '{seed: 3}'")
+        data = _merge(data, extra)
     return train_config_from_dict(data, str(path))
 
 

@@ -101,7 +101,7 @@ class MemoryBank:
                 c = self.centres[name][:k]
                 centres[i, : len(c)] = c
                 centre_counts[i] = len(c)
-        return names, {"bank.features": bank.half(), "bank.counts": counts,
+        return names, {"bank.features": bank, "bank.counts": counts,
                        "bank.centres": centres, "bank.centre_counts": centre_counts}
 
     @staticmethod

@@ -68,8 +68,9 @@ class AffordXNet(nn.Module):
         self.mask_embed = MLP(d, d, config.mask_dim, 3)
         self.mask_lateral = nn.Sequential(nn.Conv2d(LEVEL_CHANNELS[8], config.mask_dim, 1),
                                           nn.GroupNorm(8, config.mask_dim))
+        self.mask_lateral16 = nn.Conv2d(LEVEL_CHANNELS[16], config.mask_dim, 1)
         self.mask_top = nn.Conv2d(d, config.mask_dim, 1)
-        self.mask_out = nn.Sequential(nn.Conv2d(config.mask_dim, config.mask_dim, 3, padding=1),
+        self.mask_out = nn.Sequential(nn.Conv2d(config.mask_dim, config.mask_dim, 1),
                                       nn.GroupNorm(8, config.mask_dim), nn.ReLU())
 
     # -- the text side, split out so distillation can read and replace the object feature --
@@ -145,7 +146,7 @@ class AffordXNet(nn.Module):
             layers.append({"logits": logits, "boxes": box,
                            "proj_queries": F.normalize(self.contrast_query(h), dim=-1)})
         out = layers[-1]
-        out["masks"] = self._masks(hidden[-1], features[8], memory_image, shapes[0])
+        out["masks"] = self._masks(hidden[-1], features, memory_image, shapes[0])
         out["aux"] = layers[:-1]
         out["proj_tokens"] = text_proj
         out["text_mask"] = text_mask
@@ -156,12 +157,16 @@ class AffordXNet(nn.Module):
         out["level_shapes"] = shapes
         return out
 
-    def _masks(self, hidden, stride8, memory_image, shape) -> torch.Tensor:
+    def _masks(self, hidden, features, memory_image, shape) -> torch.Tensor:
+        """FPN at stride 8: the stride-8 and stride-16 backbone maps plus the encoder's first
+        level, summed after 1x1 projections; masks are query embeddings dotted with it."""
         h, w = shape
         top = memory_image[:, : h * w].transpose(1, 2).reshape(len(hidden), -1, h, w)
-        lateral = self.mask_lateral(stride8)
-        pixel = lateral + F.interpolate(self.mask_top(top), size=lateral.shape[-2:],
-                                        mode="bilinear", align_corners=False)
+        lateral = self.mask_lateral(features[8])
+        size = lateral.shape[-2:]
+        pixel = (lateral + F.interpolate(self.mask_lateral16(features[16]), size=size,
+                                         mode="bilinear", align_corners=False)
+                 + F.interpolate(self.mask_top(top), size=size, mode="bilinear", align_corners=False))
         pixel = self.mask_out(pixel)
         return torch.einsum("bqc,bchw->bqhw", self.mask_embed(hidden), pixel)
 
