@@ -247,6 +247,8 @@ class Executor:
         start = self.base_pose()
         if np.linalg.norm(goal[:2] - start[:2]) < 0.01 and abs(_wrap(goal[2] - start[2])) < 0.01:
             return
+        if not (planner.pose_free(start) and planner.state_free(start)):
+            start = self._get_clear(planner)
         goal = np.array([goal[0], goal[1], start[2] + _wrap(goal[2] - start[2])])
         tic = time.perf_counter()
         path = planner.plan(start, goal)
@@ -267,6 +269,23 @@ class Executor:
                     length=round(path.length, 3), duration=round(timed.duration, 2),
                     planning_s=round(time.perf_counter() - tic, 3))
         self._run_base(timed.trajectory)
+
+    def _get_clear(self, planner: BasePlanner) -> np.ndarray:
+        """Step straight away from furniture until ``planner``'s footprint is free here (after
+        a place, the stowed arm's part of the footprint can overlap the furniture)."""
+        pose = self.base_pose()
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
+        for k in range(1, 17):
+            for u, v in ((-1, 0), (0, 1), (-0.7, 0.7), (0, -1), (-0.7, -0.7), (1, 0)):
+                step = 0.05 * k * np.array([c * u - s * v, s * u + c * v, 0.0])
+                candidate = pose + step
+                if (planner.pose_free(candidate) and planner.state_free(candidate)
+                        and base_only.segment_free(pose, candidate)):
+                    self._event("get_clear", to=[round(float(x), 3) for x in candidate])
+                    self._straight_base(candidate)
+                    return self.base_pose()
+        raise SubTaskFailure("no_base_path", "boxed in: no free pose within 0.8 m")
 
     def _straight_base(self, goal: np.ndarray) -> None:
         """A short straight base move (backing off), timed by TOPPRA."""
