@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from matplotlib.transforms import Affine2D  # noqa: E402
 
-from systems.outcomes import STEPS  # noqa: E402
+from systems.outcomes import PHASES, STEPS  # noqa: E402
 
 STEP_COLORS = {"reasoning": "#4a7ab5", "grasp": "#e69138", "place": "#6aa84f"}
 _ids = count()
@@ -58,15 +58,18 @@ def step_bars(groups: dict[str, dict[str, float | None]], title: str) -> str:
 def phase_bars(per_group: dict[str, dict[str, float]], title: str) -> str:
     """Stacked horizontal bars: mean seconds per executor phase, one bar per group."""
     names = list(per_group)
-    phases: list[str] = []
+    seen: list[str] = []
     for times in per_group.values():
-        phases += [p for p in times if p not in phases]
+        seen += [p for p in times if p not in seen]
+    # The executor's phases first, in their order, so each keeps its colour in every report.
+    phases = [p for p in PHASES if p in seen] + [p for p in seen if p not in PHASES]
     fig, axis = plt.subplots(figsize=(7.5, 0.55 * len(names) + 1.4))
     left = [0.0] * len(names)
     cmap = plt.get_cmap("tab10")
     for k, phase in enumerate(phases):
         values = [per_group[n].get(phase, 0.0) for n in names]
-        axis.barh(names, values, left=left, color=cmap(k % 10), label=phase)
+        slot = PHASES.index(phase) if phase in PHASES else len(PHASES) + k
+        axis.barh(names, values, left=left, color=cmap(slot % 10), label=phase)
         left = [a + b for a, b in zip(left, values)]
     axis.set_xlabel("mean wall time per sub-task (s)")
     axis.set_title(title)

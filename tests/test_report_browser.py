@@ -80,3 +80,24 @@ def test_run_report_opens_in_chromium(tmp_path: Path) -> None:
     assert facts["iframes"] == 1 and facts["replay_canvas"] >= 1
     assert {"Goal and sub-tasks", "Map and motion", "Replay"} <= set(facts["headings"])
     assert (SCREENSHOTS / "run_report.png").stat().st_size > 10_000
+
+
+def test_sweep_report_opens_in_chromium(tmp_path: Path) -> None:
+    """A sweep page from real outcome records: charts and tables, no console errors."""
+    from tests.test_sweep import _goal
+
+    out = tmp_path / "sweep"
+    out.mkdir()
+    trials = [{"id": f"t{k}", "index": k, "labels": {"task": task, "method": method},
+               "dir": f"trials/t{k}"}
+              for k, (task, method) in enumerate([("drink", "oracle"), ("drink", "noun"),
+                                                  ("stir", "oracle"), ("stir", "noun")])]
+    steps = [(True, True, True), (False, True, True), (True, False, False), (True, True, False)]
+    records = [{"id": t["id"], "labels": t["labels"], "status": "ok", "wall_time_s": 50.0,
+                "goal": _goal(t["labels"]["method"], s)} for t, s in zip(trials, steps)]
+    (out / "sweep.json").write_text(json.dumps({"axes": ["task", "method"], "trials": trials}))
+    (out / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    errors, facts = _open(write_report(out), SCREENSHOTS / "sweep_report.png")
+    assert errors == []
+    assert facts["svgs"] == 2 and facts["iframes"] == 0  # steps by method, time per phase
+    assert "Cumulative success by step" in facts["headings"]
