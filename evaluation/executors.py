@@ -38,13 +38,22 @@ def _exit_with_parent(parent_pid: int) -> None:
             os._exit(3)
 
 
-def _worker_main(conn: Connection, parent_pid: int) -> None:
+def _worker_main(conn: Connection, parent_pid: int, log_dir: str | None) -> None:
     """Run trials sent over ``conn`` until told to stop or the driver goes away.
 
-    The heavy imports happen before the worker says it is ready, so a trial's timeout
-    measures the trial, not Python starting up.
+    Its output (Drake's and the trials' logs, a crash's last words) goes to
+    ``log_dir/worker-PID.log`` so the driver's console keeps only the progress. The heavy
+    imports happen before the worker says it is ready, so a trial's timeout measures the
+    trial, not Python starting up.
     """
     threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True).start()
+    if log_dir:
+        Path(log_dir).mkdir(parents=True, exist_ok=True)
+        log = os.open(Path(log_dir) / f"worker-{os.getpid()}.log",
+                      os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        os.dup2(log, 1)
+        os.dup2(log, 2)
+        os.close(log)
     import evaluation.run_report  # noqa: F401
     import systems.episode  # noqa: F401
 
@@ -64,10 +73,10 @@ def _worker_main(conn: Connection, parent_pid: int) -> None:
 
 
 class _Worker:
-    def __init__(self, context: Any):
+    def __init__(self, context: Any, log_dir: str | None = None):
         self.conn, child = context.Pipe()
-        self.process = context.Process(target=_worker_main, args=(child, os.getpid()),
-                                       daemon=True)
+        self.process = context.Process(target=_worker_main,
+                                       args=(child, os.getpid(), log_dir), daemon=True)
         self.process.start()
         child.close()
         self.ready = False
@@ -94,13 +103,15 @@ class _Worker:
 
 
 def run_local(specs: Sequence[TrialSpec], workers: int, on_start: OnStart, on_done: OnDone,
-              timeout_s: float = 0.0) -> None:
-    """Run ``specs`` on ``workers`` spawned processes, calling back as trials start and end."""
+              timeout_s: float = 0.0, log_dir: Path | None = None) -> None:
+    """Run ``specs`` on ``workers`` spawned processes, calling back as trials start and end;
+    the workers' output goes to files in ``log_dir`` (None: the driver's stderr)."""
+    logs = str(log_dir) if log_dir is not None else None
     context = mp.get_context("spawn")
     queue = list(specs)[::-1]
     if not queue:
         return
-    pool = [_Worker(context) for _ in range(max(1, min(workers, len(queue))))]
+    pool = [_Worker(context, logs) for _ in range(max(1, min(workers, len(queue))))]
     try:
         while queue or any(w.spec is not None for w in pool):
             for worker in pool:
@@ -112,7 +123,7 @@ def run_local(specs: Sequence[TrialSpec], workers: int, on_start: OnStart, on_do
             for k, worker in enumerate(pool):
                 if worker.spec is None and worker.ready and not worker.process.is_alive():
                     worker.stop(kill=True)  # died idle: replace it, nothing to record
-                    pool[k] = _Worker(context)
+                    pool[k] = _Worker(context, logs)
                     continue
                 if not worker.ready:
                     if worker.conn in ready:
@@ -141,13 +152,15 @@ def run_local(specs: Sequence[TrialSpec], workers: int, on_start: OnStart, on_do
                     worker.process.join(timeout=5)  # reap it, so that exitcode is known
                     code = worker.process.exitcode
                     reason = f"worker process died (exit code {code})"
+                    if logs is not None:
+                        reason += f"; its output: logs/worker-{worker.process.pid}.log"
                 elif timeout_s > 0 and elapsed > timeout_s:
                     reason = f"timed out after {timeout_s:g} s (worker stopped)"
                 else:
                     continue
                 worker.stop(kill=True)
                 on_done(spec, failed_record(spec, reason, elapsed))
-                pool[k] = _Worker(context)
+                pool[k] = _Worker(context, logs)
     finally:
         for worker in pool:
             worker.stop(kill=worker.spec is not None)
@@ -283,7 +296,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, executor: str = "local", workers: 
                 run_ray(todo, started, finished, address=address, workers=workers,
                         timeout_s=timeout)
             else:
-                run_local(todo, workers, started, finished, timeout_s=timeout)
+                run_local(todo, workers, started, finished, timeout_s=timeout,
+                          log_dir=out_dir / "logs")
         finally:
             summary.wall_time_s = time.monotonic() - t0
             event("sweep_end", ran=summary.ran, failed=summary.failed,

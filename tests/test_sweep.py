@@ -113,7 +113,7 @@ def test_crash_death_and_timeout_are_recorded_and_the_sweep_goes_on(tmp_path: Pa
     assert done[bad.trial_id]["status"] == "failed"
     assert "unknown category 'boxx'" in done[bad.trial_id]["error"]
     assert "Traceback" not in done[bad.trial_id]["error"]  # one line; the traceback is apart
-    assert done[victim.trial_id]["error"] == "worker process died (exit code -9)"
+    assert done[victim.trial_id]["error"] == "worker process died (exit code -9)"  # no log_dir
     assert "timed out after 12 s" in done[slow.trial_id]["error"]
     assert not (tmp_path / "out" / "slow" / "trial.json").exists()  # stopped before its end
     assert done[good.trial_id]["status"] == "ok"  # in a worker that replaced a stopped one

@@ -74,5 +74,8 @@ def test_killed_sweep_resumes_without_rerunning_finished_trials(tmp_path: Path) 
     assert "Cumulative success by step" in page and "<svg" in page
     assert "4 of 4 finished trials have no sub-task outcomes" in page
     assert (out / "trials.csv").read_text().count("\n") == 5
+    # The workers' output went to their log files, not the console.
+    assert list((out / "logs").glob("worker-*.log"))
+    assert resumed.stderr == ""  # --quiet: the driver prints nothing either
     # Nothing is left to do.
     assert pending_trials(sweep, out, ResultsLog(out)) == []
