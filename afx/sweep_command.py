@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.table import Table
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from afx.console import fail
@@ -14,6 +16,7 @@ from evaluation.executors import EXECUTORS, SweepLocked, run_sweep
 from evaluation.report import write_report
 from evaluation.sweep import load_sweep
 from systems import ScenarioError
+from systems.outcomes import STEPS
 
 EXIT_INTERRUPTED = 130  # as a shell reports SIGINT
 
@@ -85,5 +88,18 @@ def sweep(
             fail(f"interrupted; finished trials are kept in {out / 'results.jsonl'}: rerun the "
                  "same command to resume", EXIT_INTERRUPTED)
     report = write_report(out)
+    _print_rates(console, out)
     console.print(f"done: {summary.ran} trials run ({summary.failed} failed), {summary.skipped} "
                   f"already finished, in {summary.wall_time_s:.1f} s; report: {report}")
+
+
+def _print_rates(console: Console, out: Path) -> None:
+    """Cumulative step success per method (or overall), as summary.json has it."""
+    data = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    groups = data["by_axis"].get("method") or {"all trials": data["overall"]}
+    table = Table("method", "finished", *STEPS, box=None)
+    for name, rates in groups.items():
+        table.add_row(name, str(rates["finished"]), *(
+            "—" if rates[f"{s}_rate"] is None else f"{100 * rates[f'{s}_rate']:.0f}%"
+            for s in STEPS))
+    console.print(table)
