@@ -187,3 +187,23 @@ def test_drink_water_succeeds_end_to_end_with_the_oracle(tmp_path):
     (subtask,) = goal["subtasks"]
     assert subtask["reasoning"] and subtask["grasp"] and subtask["place"]
     assert subtask["chosen_category"] in ("mug", "glass", "bottle", "cup", "paper_cup")
+
+
+def test_carry_planner_holds_the_object_over_a_table_but_not_over_a_counter():
+    from planning.navigation import Footprint, ROBOT_FOOTPRINT, BasePlanner
+    from systems.scenario import RoomConfig
+    from systems.scene_geometry import CarryPlanner, occupancy_from_geometry
+
+    room = RoomConfig(size=[4.0, 4.0])
+    table = ObstacleBox((1.0, 0.0, 0.735), (0.6, 1.0, 0.03), 0.0, "table_top")
+    counter = ObstacleBox((1.0, 0.0, 0.45), (0.6, 1.0, 0.9), 0.0, "counter")
+    base = Footprint(-0.30, 0.30, -0.25, 0.25)
+    raised = Footprint(0.2, 0.75, -0.1, 0.1)  # arm and object out in front, 0.85 m up
+    pose = (0.05, 0.0, 0.0)  # the raised part reaches 0.25 m over the furniture
+    for furniture, free in ((table, True), (counter, False)):
+        grid = occupancy_from_geometry([furniture], room)
+        high = occupancy_from_geometry([furniture], room, min_height=0.83)
+        planner = CarryPlanner(grid, base, high, raised)
+        assert planner.pose_free(pose) is free
+        assert not BasePlanner(grid, Footprint(-0.30, 0.75, -0.25, 0.25)).pose_free(pose)
+    assert ROBOT_FOOTPRINT.y_min < -0.25  # the stowed arm is not part of the carry footprint
