@@ -42,6 +42,7 @@ class ModelConfig:
     verb_attention: bool = True
     bi_fusion: bool = True
     two_stage: bool = True  # reference boxes of the queries from the encoder's dense proposals
+    # Both encoders stay frozen (their features are cached); only True is supported.
     text_frozen: bool = True
     backbone_frozen: bool = True
 
@@ -115,6 +116,10 @@ class TrainConfig:
     serving_task_fraction: float = 0.4  # a seen task some annotated object serves
     # the rest: any seen task (mostly negatives)
     train_groups: int = 0  # use the first N finished train scene groups (0: all)
+    # Which objects are a task's positives: "rank1" (the task's most preferred category, as
+    # `afx evaluate` scores: an image holding only lower-ranked servers has none) or "present"
+    # (the most preferred serving category present in the image).
+    positives: str = "rank1"
     augment: bool = True
     crop_min: float = 0.7  # smallest crop side, as a fraction of the feature map
     min_kept_fraction: float = 0.3  # a cropped object keeps at least this share of its box
@@ -170,7 +175,10 @@ def _build(cls, data: Any, where: str, source: str):
 
 
 def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
-    config.model_config()
+    model = config.model_config()
+    if not (model.text_frozen and model.backbone_frozen):
+        raise ConfigError(f"{source}: model.text_frozen / model.backbone_frozen: fine-tuning the "
+                          "encoders is not supported (training reads their cached features)")
     names = []
     for i, stage in enumerate(config.stages):
         if stage.name not in STAGES:
@@ -186,6 +194,8 @@ def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
         names.append(stage.name)
     if len(set(names)) != len(names):
         raise ConfigError(f"{source}: stages: each stage may appear once")
+    if config.positives not in ("rank1", "present"):
+        raise ConfigError(f"{source}: positives: expected 'rank1' or 'present', got {config.positives!r}")
     if config.distill.mode not in ("cluster", "direct"):
         raise ConfigError(f"{source}: distill.mode: expected 'cluster' or 'direct'")
     if config.distill.clusters < 1:

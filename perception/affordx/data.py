@@ -4,9 +4,10 @@ Any image can be asked about any seen task, because every placed object is annot
 category and the knowledge base says which categories serve which task: objects that are not
 annotated do not exist in the scene. So each draw picks an image and then a task: the task the
 image was composed for, a task one of its annotated objects serves, or any seen task (usually
-a negative). The positives are the instances of the most preferred serving category present
-(the "preferred object" protocol the evaluation scores); every annotated object also feeds the
-dense objectness loss.
+a negative). The positives are the instances of one preferred category (the "preferred
+object" protocol the evaluation scores): by default the task's rank-1 category, as
+``afx evaluate`` counts them; ``positives: present`` takes the best-ranked serving category
+present instead. Every annotated object also feeds the dense objectness loss.
 
 Augmentation is the paper's random resize + random crop, applied to the cached feature maps
 (and the coarse masks and boxes with them): a random window covering ``crop_min``..1 of each
@@ -44,7 +45,7 @@ class Sampler:
     def __init__(self, split: CachedSplit, kb: KnowledgeBase, text: PromptEncoder, max_text_len: int,
                  own_task_fraction: float, serving_task_fraction: float, augment: bool,
                  crop_min: float, min_kept_fraction: float, device: torch.device,
-                 levels: tuple[int, ...]):
+                 levels: tuple[int, ...], positives: str = "rank1"):
         self.split = split
         self.kb = kb
         self.text = text
@@ -55,6 +56,7 @@ class Sampler:
         self.min_kept = min_kept_fraction
         self.device = device
         self.levels = tuple(sorted(set(levels) | {8, 16}))
+        self.positives = positives
         self.seen = [t.name for t in kb.tasks("seen")]
         seen_set = set(self.seen)
         self.serving: list[list[str]] = []
@@ -77,8 +79,13 @@ class Sampler:
         return pairs
 
     def preferred(self, index: int, task: str) -> tuple[str | None, np.ndarray]:
-        """The most preferred serving category among the annotated objects, and its instances."""
+        """The positive category and its instances: the task's rank-1 category ("rank1") or
+        the most preferred serving category among the annotated objects ("present")."""
         categories = self.split.images[index]["categories"]
+        if self.positives == "rank1":
+            best = self.kb.task(task).categories[0]
+            chosen = np.array([c == best for c in categories], bool)
+            return (best if chosen.any() else None), chosen
         best, best_rank = None, None
         for category in set(categories):
             rank = self.kb.rank(task, category)

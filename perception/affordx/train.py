@@ -75,7 +75,8 @@ class Trainer:
             self.text.encode(prompts_for(self.kb))
             self._sampler = Sampler(split, self.kb, self.text, model.max_text_len,
                                     cfg.own_task_fraction, cfg.serving_task_fraction, cfg.augment,
-                                    cfg.crop_min, cfg.min_kept_fraction, self.device, model.levels)
+                                    cfg.crop_min, cfg.min_kept_fraction, self.device, model.levels,
+                                    cfg.positives)
             self.log(f"train split: {len(split)} images, features cached in {split.root}")
         return self._sampler
 

@@ -11,5 +11,5 @@ checkpoint_every: 100
 train_groups: 4
 stages:
   - {name: teacher, steps: 800, lr: 3.0e-4, minutes: 22}
-  - {name: distill, steps: 1000, lr: 2.0e-4, init_from: teacher, minutes: 40}
+  - {name: distill, steps: 1200, lr: 2.0e-4, init_from: teacher, minutes: 38}
 distill: {mode: cluster, clusters: 3, bank_size: 32}
