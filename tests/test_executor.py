@@ -80,7 +80,6 @@ def test_attach_mode_fixes_the_object_to_the_palm_and_release_lets_go():
     palm = station.attachment.palm
     before = body.EvalPoseInWorld(pc).translation().copy()
     attach(plant, pc, station.attachment, body, "glass_1")
-    X_PO = palm.EvalPoseInWorld(pc).inverse() @ body.EvalPoseInWorld(pc)
     commands = station.commands
     own = commands.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     q0 = commands.commanded(own, "arm")
