@@ -145,7 +145,9 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as folder:
         checkpoint, weights = args.checkpoint, "given checkpoint"
-        if checkpoint is None and DEFAULT_CHECKPOINT.is_file():
+        if checkpoint is not None and checkpoint.resolve() == DEFAULT_CHECKPOINT.resolve():
+            weights = "shipped checkpoint"
+        elif checkpoint is None and DEFAULT_CHECKPOINT.is_file():
             checkpoint, weights = DEFAULT_CHECKPOINT, "shipped checkpoint"
         elif checkpoint is None:
             checkpoint, weights = _random_checkpoint(Path(folder)), "RANDOM slim weights (no shipped checkpoint yet)"
