@@ -87,7 +87,9 @@ class MemoryBank:
 
     # -- (de)serialisation as plain tensors for the checkpoint --
 
-    def to_tensors(self, k: int) -> tuple[list[str], dict[str, torch.Tensor]]:
+    def to_tensors(self, k: int, half: bool = False) -> tuple[list[str], dict[str, torch.Tensor]]:
+        """Plain tensors; ``half`` stores the bank's features in float16 (inference reads only
+        the centres, resuming needs them exact)."""
         names = sorted(self.features)
         bank = torch.zeros(len(names), self.size, self.dim)
         counts = torch.zeros(len(names), dtype=torch.int64)
@@ -101,7 +103,7 @@ class MemoryBank:
                 c = self.centres[name][:k]
                 centres[i, : len(c)] = c
                 centre_counts[i] = len(c)
-        return names, {"bank.features": bank, "bank.counts": counts,
+        return names, {"bank.features": bank.half() if half else bank, "bank.counts": counts,
                        "bank.centres": centres, "bank.centre_counts": centre_counts}
 
     @staticmethod

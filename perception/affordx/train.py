@@ -237,7 +237,7 @@ class Trainer:
 
     def _save(self, path: Path, net: AffordXNet, bank: MemoryBank, stage: StageConfig, step: int) -> None:
         k = self.config.distill.clusters
-        names, tensors = bank.to_tensors(k) if bank.features else ([], {})
+        names, tensors = bank.to_tensors(k, half=path.name == "final") if bank.features else ([], {})
         if names:
             tensors["bank.task_embeddings"] = torch.from_numpy(
                 self.text.sentence_embeddings(list(names))).half()
