@@ -573,6 +573,30 @@ def _print(summary: dict) -> None:
         print("  missed (fits the gripper):", line)
 
 
+def _merge(paths: list[Path], out: Path | None) -> None:
+    """One summary over the problems of several runs (each a --json output)."""
+    results, wall = [], 0.0
+    for path in paths:
+        try:
+            data = json.loads(path.read_text())
+            results += [ProblemResult(**problem) for problem in data["problems"]]
+            wall += float(data["summary"]["wall_time_s"])
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            sys.exit(f"{path}: not a planning benchmark --json output ({error})")
+    seeds = [r.seed for r in results]
+    if len(set(seeds)) != len(seeds):
+        sys.exit("--merge: the runs share seeds")
+    results.sort(key=lambda r: r.seed)
+    summary = summarize(results)
+    summary["wall_time_s"] = wall  # summed over the runs
+    _print(summary)
+    print(f"wall time, summed over {len(paths)} runs: {wall:.0f} s")
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps({"summary": summary,
+                                   "problems": [asdict(r) for r in results]}, indent=1))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=200)
@@ -581,7 +605,13 @@ def main() -> None:
                         help="comma-separated problem seeds to run instead (e.g. failures)")
     parser.add_argument("--json", type=Path, default=None, help="write results here")
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--merge", type=Path, nargs="+", default=None, metavar="JSON",
+                        help="summarise the problems of earlier --json outputs (runs split "
+                             "over seed ranges) instead of running")
     args = parser.parse_args()
+    if args.merge is not None:
+        _merge(args.merge, args.json)
+        return
     logging.getLogger("drake").setLevel(logging.WARNING)  # one context line per scene
     if args.problems < 1:
         parser.error("--problems must be >= 1")

@@ -28,6 +28,20 @@ def test_planning_benchmark_runs_and_reports(tmp_path) -> None:
     assert all(p["outcome"] != "error" for p in report["problems"])
     assert summary["trajectories_collision_free"] == summary["trajectories"]
     assert summary["max_limit_violation"] <= 0.01
+    assert all(1 <= p["views"] <= 3 for p in report["problems"]
+               if p["outcome"] not in ("no_room", "no_standoff"))
+    # A run split over seed ranges is summarised again from its --json outputs.
+    merged = tmp_path / "merged.json"
+    again = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "planning.py"), "--merge", str(out),
+         "--json", str(merged)], capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert json.loads(merged.read_text())["summary"]["grasp_found_rate"] == \
+        summary["grasp_found_rate"]
+    twice = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "planning.py"), "--merge", str(out),
+         str(out)], capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert twice.returncode != 0 and "share seeds" in twice.stderr
 
 
 def test_bad_problem_count_is_a_clear_error() -> None:
@@ -36,3 +50,11 @@ def test_bad_problem_count_is_a_clear_error() -> None:
         capture_output=True, text=True, timeout=120, cwd=REPO)
     assert completed.returncode == 2
     assert "--problems must be >= 1" in completed.stderr
+
+
+def test_bad_seed_list_is_a_clear_error() -> None:
+    completed = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "planning.py"), "--seeds", "3,x"],
+        capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert completed.returncode == 2
+    assert "--seeds" in completed.stderr
