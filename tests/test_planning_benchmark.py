@@ -32,29 +32,27 @@ def test_planning_benchmark_runs_and_reports(tmp_path) -> None:
                if p["outcome"] not in ("no_room", "no_standoff"))
     # A run split over seed ranges is summarised again from its --json outputs.
     merged = tmp_path / "merged.json"
-    again = subprocess.run(
-        [sys.executable, str(REPO / "benchmarks" / "planning.py"), "--merge", str(out),
-         "--json", str(merged)], capture_output=True, text=True, timeout=120, cwd=REPO)
+    again = _benchmark("--merge", str(out), "--json", str(merged))
     assert again.returncode == 0, again.stderr[-2000:]
     assert json.loads(merged.read_text())["summary"]["grasp_found_rate"] == \
         summary["grasp_found_rate"]
-    twice = subprocess.run(
-        [sys.executable, str(REPO / "benchmarks" / "planning.py"), "--merge", str(out),
-         str(out)], capture_output=True, text=True, timeout=120, cwd=REPO)
+    twice = _benchmark("--merge", str(out), str(out))
     assert twice.returncode != 0 and "share seeds" in twice.stderr
 
 
+def _benchmark(*args: str) -> subprocess.CompletedProcess:
+    """The benchmark command with ``args`` (quick ones: merges and argument errors)."""
+    return subprocess.run([sys.executable, str(REPO / "benchmarks" / "planning.py"), *args],
+                          capture_output=True, text=True, timeout=120, cwd=REPO)
+
+
 def test_bad_problem_count_is_a_clear_error() -> None:
-    completed = subprocess.run(
-        [sys.executable, str(REPO / "benchmarks" / "planning.py"), "--problems", "0"],
-        capture_output=True, text=True, timeout=120, cwd=REPO)
+    completed = _benchmark("--problems", "0")
     assert completed.returncode == 2
     assert "--problems must be >= 1" in completed.stderr
 
 
 def test_bad_seed_list_is_a_clear_error() -> None:
-    completed = subprocess.run(
-        [sys.executable, str(REPO / "benchmarks" / "planning.py"), "--seeds", "3,x"],
-        capture_output=True, text=True, timeout=120, cwd=REPO)
+    completed = _benchmark("--seeds", "3,x")
     assert completed.returncode == 2
     assert "--seeds" in completed.stderr
