@@ -32,6 +32,7 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_typed
 
+from perception.files import write_text_atomic
 from systems.errors import ScenarioError
 from systems.schema_check import SchemaMismatch, check, load_raw
 from systems.scenario import Scenario, load_scenario
@@ -253,12 +254,7 @@ def write_sweep_json(sweep: Sweep, out_dir: Path) -> Path:
     data = {"source": sweep.source, "config": dc.asdict(sweep.config),
             "axes": [axis.name for axis in sweep.config.axes],
             "trials": [spec.to_json() for spec in sweep.trials]}
-    path = Path(out_dir) / SWEEP_JSON
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_text_atomic(Path(out_dir) / SWEEP_JSON, json.dumps(data, indent=2) + "\n")
 
 
 # --------------------------------------------------------------------------- one trial
@@ -301,8 +297,5 @@ def run_trial(spec: TrialSpec) -> dict:
     record["wall_time_s"] = round(time.perf_counter() - started, 3)
     record["finished_at"] = time.time()
     record["pid"] = os.getpid()
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / (TRIAL_JSON + ".tmp")
-    tmp.write_text(json.dumps(record, sort_keys=True) + "\n", encoding="utf-8")
-    os.replace(tmp, out / TRIAL_JSON)
+    write_text_atomic(out / TRIAL_JSON, json.dumps(record, sort_keys=True) + "\n")
     return record

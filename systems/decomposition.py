@@ -11,7 +11,6 @@ import dataclasses
 import hashlib
 import json
 import math
-import os
 import time
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from planning.decomposition import (
     SceneSummary, ScriptedBackend, make_llm_backend, make_scripted_backend,
 )
 from perception.knowledge import DEFAULT_PATH as KNOWLEDGE_BASE_PATH
+from perception.files import write_text_atomic
 from perception.llm_client import RESPONSE_FORMATS
 from planning.decomposition import SubTask
 from planning.decomposition.goal_library import DEFAULT_LIBRARY
@@ -154,10 +154,7 @@ def decompose_task(scenario: Scenario, *, source: str = "<scenario>",
         result = DecompositionResult(goal, [], "none", error=str(error))
     if use_cache and decomposer is None and result.subtasks and not result.fallback_reason \
             and result.backend_used == backend.name:
-        entry.parent.mkdir(parents=True, exist_ok=True)
-        tmp = entry.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(result.to_json(), indent=1))
-        os.replace(tmp, entry)
+        write_text_atomic(entry, json.dumps(result.to_json(), indent=1))
     if run is not None:
         run.event("decomposition", requested=backend.name, cached=False, **result.to_json())
     return result

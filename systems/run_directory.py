@@ -15,8 +15,6 @@ Everything is appended or written atomically, so a run that dies midway keeps wh
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -24,18 +22,12 @@ import numpy as np
 from matplotlib import colormaps
 from PIL import Image
 
+from perception.files import write_text_atomic
+
 from systems.cameras import CameraFrame
 
 LABEL_EMPTY = 32766  # Drake's RenderLabel::kEmpty: no geometry
 LABEL_DONT_CARE = 32764
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp",
-                                     encoding="utf-8") as handle:
-        handle.write(text)
-        temp = handle.name
-    os.replace(temp, path)
 
 
 def depth_to_rgb(depth: np.ndarray, near: float = 0.1, far: float = 6.0) -> np.ndarray:
@@ -74,7 +66,7 @@ class RunDirectory:
 
     def write_text(self, name: str, text: str) -> Path:
         path = self.root / name
-        _atomic_write(path, text)
+        write_text_atomic(path, text)
         return path
 
     def write_json(self, name: str, data: Any) -> Path:

@@ -32,6 +32,7 @@ import trimesh
 from scipy.spatial import ConvexHull, QhullError
 
 from perception.objects import CATEGORIES, ObjectPart, ObjectSpec, category_info
+from perception.files import write_text_atomic
 from perception.objects.user_mesh import (
     COLLISION_MODES,
     DecompositionConfig,
@@ -342,10 +343,7 @@ def user_model_sdf(spec: UserObjectSpec, cache_dir: Path | None = None) -> Path:
                f"(sha256 {spec.file_hash}), collision {parts.method}. Do not edit; it is a cache.")
     text = sdf_document(comment.replace("--", "- -"), safe_identifier(spec.name), mass, com,
                         inertia, visual + "\n" + "\n".join(collisions))
-    tmp = sdf.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, sdf)
-    return sdf
+    return write_text_atomic(sdf, text)
 
 
 def user_visual_files(spec: UserObjectSpec, cache_dir: Path | None = None) -> list[tuple[Path, tuple]]:

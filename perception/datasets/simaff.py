@@ -18,7 +18,6 @@ category, and two task fields: ``task_rank`` (1 = most preferred category for th
 from __future__ import annotations
 
 import json
-import os
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -26,6 +25,8 @@ from typing import Any
 
 import numpy as np
 from pycocotools import mask as mask_utils
+
+from perception.files import write_text_atomic
 
 FORMAT_VERSION = 1
 
@@ -135,13 +136,6 @@ def write_record(handle, record: ImageRecord) -> None:
     handle.flush()
 
 
-def _atomic_json(path: Path, data: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temp = path.with_suffix(".json.tmp")
-    temp.write_text(json.dumps(data, separators=(",", ":")))
-    os.replace(temp, path)
-
-
 def assemble_coco(root: Path) -> list[Path]:
     """Write annotations/<split>/<task>.json from the completed records; returns the files."""
     root = Path(root)
@@ -170,12 +164,12 @@ def assemble_coco(root: Path) -> list[Path]:
                     "preferred": annotation.task_rank == 1,
                 })
         path = root / "annotations" / split / f"{task_slug(task)}.json"
-        _atomic_json(path, {
+        write_text_atomic(path, json.dumps({
             "info": {"description": f"SimAff: {task}", "task": task, "split": split,
                      "format_version": meta["format_version"],
                      "generator_version": meta["generator_version"], "seed": meta["seed"]},
             "images": images, "annotations": annotations, "categories": categories,
-        })
+        }, separators=(",", ":")))
         written.append(path)
     return written
 
