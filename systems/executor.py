@@ -17,10 +17,12 @@ paper's four phases):
    there), lower, open, retreat, stow.
 
 Failures are bounded retries: the next grasp (after a failed lift, re-perceived), then the
-next object. Every attempt is an event in ``events.jsonl``; the sub-task outcomes
-(``systems.outcomes``) are checked against the simulator's ground truth: the chosen
-category serves the task (knowledge base), the object was lifted ``lift_check`` and held
-``hold_seconds``, and it rests on the goal top.
+next object. A sub-task with a ``count`` brings that many distinct objects, each with its own
+chain of retries, and succeeds when all of them are placed. Every attempt is an event in
+``events.jsonl``; the sub-task outcomes (``systems.outcomes``) are checked against the
+simulator's ground truth: the chosen category serves the task (knowledge base), the object
+was lifted ``lift_check`` and held ``hold_seconds``, and it rests on the goal top. At each
+perception decision the backend's own masks and scores are saved as an overlay image.
 """
 
 from __future__ import annotations
@@ -32,13 +34,15 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
+from PIL import Image
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from perception.affordance import AffordanceBackend, Detection, above_threshold
-from perception.knowledge import UnknownTaskError, load_knowledge_base
+from perception.knowledge import Task, UnknownTaskError, load_knowledge_base
 from perception.pointcloud import depth_to_cloud
 from planning.arm_motion import ArmSegment
+from planning.decomposition import SubTask
 from planning.failures import PlanningFailure
 from planning.grasp import GraspConfig, plan_grasps
 from planning.navigation import (
@@ -69,7 +73,7 @@ from systems.manipulation import (
     pad_overlap,
     rank_for_holding,
 )
-from systems.outcomes import PHASES, GoalOutcome, SubTaskOutcome
+from systems.outcomes import PHASES, GoalOutcome, ObjectOutcome, SubTaskOutcome, combine
 from systems.run_directory import RunDirectory
 from systems.scenario import STOW_ARM_POSTURE, Scenario
 from systems.scene_geometry import (
@@ -330,14 +334,31 @@ class Executor:
             if name in exclude or self._already_placed(centroid):
                 continue
             candidates.append(Candidate(detection, centroid, points, name, category))
+        overlay = self._save_overlay(frame, task, detections)
         self._event("perception", task=task, frame=frame.index,
                     detections=[{"score": round(d.score, 3), "category": d.category,
                                  "pixels": d.area} for d in detections[:8]],
                     candidates=[{"object": c.name, "category": c.category,
                                  "score": round(c.detection.score, 3),
                                  "xyz": [round(float(v), 3) for v in c.centroid]}
-                                for c in candidates])
+                                for c in candidates],
+                    **({"overlay": overlay} if overlay else {}))
         return frame, candidates
+
+    def _save_overlay(self, frame: CameraFrame, task: str,
+                      detections: list[Detection]) -> str:
+        """The backend's own masks, boxes and scores (at or above the threshold) over the
+        frame as a PNG in the run's images; its path relative to the run, "" when off or
+        when the backend returned nothing to draw."""
+        if not self.config.decision_overlays or not detections:
+            return ""
+        # Imported here: the Afford-X package loads torch, which oracle runs never need.
+        from perception.affordx.prediction_overlay import draw_prediction
+
+        path = self.run_dir.images / f"{frame.camera}_{frame.index:04d}_overlay.png"
+        rgb = np.ascontiguousarray(frame.color[..., :3])
+        Image.fromarray(draw_prediction(rgb, task, detections, self.threshold)).save(path)
+        return str(path.relative_to(self.run_dir.root))
 
     def _identify(self, label: np.ndarray, mask: np.ndarray) -> tuple[str, str]:
         """The object under most of a mask (the renderer's truth, used to score outcomes)."""
@@ -403,60 +424,79 @@ class Executor:
         return PerceivedTarget(candidate.points, scene, X_WC[:3, 3].copy(), view, support)
 
     # ------------------------------------------------------------------ the goal
-    def run(self, subtasks: list[str]) -> GoalOutcome:
-        for index, task in enumerate(subtasks):
+    def run(self, subtasks: list[str | SubTask]) -> GoalOutcome:
+        """Each sub-task in order: a text (one object) or a SubTask whose count says how many."""
+        for index, subtask in enumerate(subtasks):
+            task = subtask if isinstance(subtask, str) else subtask.task
+            count = 1 if isinstance(subtask, str) else max(1, subtask.count or 1)
             self.stage = f"subtask {index + 1}/{len(subtasks)}: {task}"
-            outcome = SubTaskOutcome(task)
+            outcome = SubTaskOutcome(task, count=count)
             self.outcome.subtasks.append(outcome)
-            self._subtask(task, outcome)
+            self._subtask(task, outcome, count)
         self.stage = "done"
         return self.outcome
 
-    def _subtask(self, task: str, outcome: SubTaskOutcome) -> None:
+    def _subtask(self, task: str, outcome: SubTaskOutcome, count: int = 1) -> None:
+        """Bring ``count`` distinct serving objects, one attempt chain each, best first."""
         self._phase_times = {}
         started = self.now
-        self._event("subtask_start", task=task)
+        self._event("subtask_start", task=task, count=count)
         try:
             serving = self.kb.task(task)
         except UnknownTaskError as error:
             serving = None
             self._event("warning", task=task, reason=str(error))
-        tried: set[str] = set()
-        while outcome.attempts < self.config.max_objects:
-            if self.now - started > self.config.max_subtask_sim_s:
-                outcome.failure = outcome.failure or "time: the sub-task's time budget ran out"
+        taken: set[str] = set()  # chosen by this sub-task: placed, or failed and not retried
+        items: list[ObjectOutcome] = []
+        for item_index in range(1, count + 1):
+            item = ObjectOutcome()
+            items.append(item)
+            self._fetch_one(task, serving, item, taken, item_index, count)
+            self._event("object_end", task=task, item=item_index, count=count,
+                        **item.to_json())
+            if not item.place:
                 break
-            with self._phase("perceive"):
-                candidates = self._find(task, tried)
-            if not candidates:
-                outcome.failure = (outcome.failure + "; " if outcome.failure else "") + (
-                    "no_detection: nothing above the threshold "
-                    f"{self.threshold:.2f} after looking around")
-                break
-            choice = candidates[0]
-            outcome.attempts += 1
-            outcome.chosen_object, outcome.chosen_category = choice.name, choice.category
-            outcome.chosen_score = choice.detection.score
-            outcome.reasoning = bool(serving and serving.rank(choice.category) is not None)
-            outcome.grasp = outcome.place = False
-            self._event("choice", task=task, attempt=outcome.attempts, object=choice.name,
-                        category=choice.category, score=round(choice.detection.score, 3),
-                        serves=outcome.reasoning)
-            try:
-                self._fetch(task, choice, outcome)
-                outcome.failure = ""
-                break
-            except SubTaskFailure as failure:
-                outcome.failure = str(failure)
-                self._event("attempt_failed", task=task, object=choice.name,
-                            failure=failure.kind, reason=failure.reason)
-                self._recover()
-                tried.add(choice.name)
-        outcome.success = outcome.reasoning and outcome.grasp and outcome.place
+        combine(outcome, items, count)
         outcome.phase_times_s = {k: round(self._phase_times.get(k, 0.0), 3) for k in PHASES}
         if self.config.snapshot_camera:
             self._render(self.config.snapshot_camera)
         self._event("subtask_end", **outcome.to_json(), sim_seconds=round(self.now - started, 2))
+
+    def _fetch_one(self, task: str, serving: Task | None, item: ObjectOutcome,
+                   taken: set[str], item_index: int, count: int) -> None:
+        """One object's chain: the best candidate not yet taken or placed; after a failure,
+        the next best (``max_objects``), within ``max_subtask_sim_s`` simulated seconds."""
+        started = self.now
+        while item.attempts < self.config.max_objects:
+            if self.now - started > self.config.max_subtask_sim_s:
+                item.failure = item.failure or "time: the sub-task's time budget ran out"
+                break
+            with self._phase("perceive"):
+                candidates = self._find(task, taken)
+            if not candidates:
+                item.failure = (item.failure + "; " if item.failure else "") + (
+                    "no_detection: nothing above the threshold "
+                    f"{self.threshold:.2f} after looking around")
+                break
+            choice = candidates[0]
+            taken.add(choice.name)
+            item.attempts += 1
+            item.chosen_object, item.chosen_category = choice.name, choice.category
+            item.chosen_score = choice.detection.score
+            item.reasoning = bool(serving and serving.rank(choice.category) is not None)
+            item.grasp = item.place = False
+            self._event("choice", task=task, attempt=item.attempts, item=item_index,
+                        count=count, object=choice.name, category=choice.category,
+                        score=round(choice.detection.score, 3), serves=item.reasoning)
+            try:
+                self._fetch(task, choice, item)
+                item.failure = ""
+                break
+            except SubTaskFailure as failure:
+                item.failure = str(failure)
+                self._event("attempt_failed", task=task, object=choice.name, item=item_index,
+                            count=count, failure=failure.kind, reason=failure.reason)
+                self._recover()
 
     def _recover(self) -> None:
         """After a failed attempt: let go of anything, put the arm back in its stow posture."""
@@ -482,7 +522,7 @@ class Executor:
         return scene.limits.scaled(self.velocity_scale)
 
     # ------------------------------------------------------------------ one object
-    def _fetch(self, task: str, choice: Candidate, outcome: SubTaskOutcome) -> None:
+    def _fetch(self, task: str, choice: Candidate, outcome: ObjectOutcome) -> None:
         target_xyz = choice.centroid
         # (ii) viewpoint
         with self._phase("viewpoint"):
@@ -744,21 +784,24 @@ def build_executor(scenario: Scenario, station: Station, simulator: Simulator,
                     progress=progress)
 
 
-def decomposed_subtasks(scenario: Scenario, run: RunDirectory, layout, source: str) -> list[str]:
-    """The goal's sub-task texts from the scenario's decomposer (recorded as an event).
+def decomposed_subtasks(scenario: Scenario, run: RunDirectory, layout,
+                        source: str) -> list[SubTask]:
+    """The goal's sub-tasks from the scenario's decomposer (recorded as an event), each with
+    how many objects it asks for.
 
     A goal that is itself a task of the knowledge base ("drink water with something") is its
-    one sub-task, as in the paper's single-task trials.
+    one sub-task, as in the paper's single-task trials, asking for ``executor.task_count``.
     """
     from systems.decomposition import decompose_task
 
     rounds = scenario.executor.repeat
     if scenario.task.goal.strip() in load_knowledge_base():
+        single = SubTask(scenario.task.goal.strip(), scenario.task.goal_place,
+                         scenario.executor.task_count)
         run.event("decomposition", requested="single_task", backend_used="single_task",
-                  goal=scenario.task.goal, subtasks=[{"task": scenario.task.goal.strip()}],
-                  rounds=rounds)
-        return [scenario.task.goal.strip()] * rounds
+                  goal=scenario.task.goal, subtasks=[single.to_json()], rounds=rounds)
+        return [single] * rounds
     result = decompose_task(scenario, source=source, layout=layout, run=run)
     if not result.subtasks:
         raise SubTaskFailure("decomposition", result.error or "the goal gave no sub-tasks")
-    return [subtask.task for subtask in result.subtasks] * rounds
+    return list(result.subtasks) * rounds

@@ -328,11 +328,17 @@ class ExecutorConfig:
     grasp_reach: float = 0.5
     # A camera (besides the head) whose frame is saved at each sub-task's end; "" = none.
     snapshot_camera: str = ""
-    # Simulated seconds one sub-task may take before it is abandoned.
+    # Simulated seconds one sub-task may take per object it brings before it is abandoned.
     max_subtask_sim_s: float = 150.0
     # Run the goal's sub-tasks this many times: each round takes the best object left (the
     # paper's preference-elimination experiment: the chosen one is removed, ask again).
     repeat: int = 1
+    # Objects a goal that is itself one knowledge-base task asks for ("drink water with
+    # something", two of them); a decomposed goal's sub-tasks carry their own count.
+    task_count: int = 1
+    # Save the backend's own masks, boxes and scores over the head frame at each perception
+    # decision (images/head_NNNN_overlay.png, named in the event's ``overlay`` field).
+    decision_overlays: bool = True
 
 
 # --------------------------------------------------------------------------- task, output
@@ -577,7 +583,7 @@ def _validate_executor(scenario: Scenario, source: str) -> None:
     ex = scenario.executor
     _require(ex.grasp_mode in GRASP_MODES, source, "executor.grasp_mode",
              f"unknown grasp mode {ex.grasp_mode!r} (expected {' or '.join(GRASP_MODES)})")
-    for name in ("max_objects", "max_grasps", "repeat"):
+    for name in ("max_objects", "max_grasps", "repeat", "task_count"):
         _require(1 <= getattr(ex, name) <= 10, source, f"executor.{name}", "must be 1 to 10")
     _require(0 <= ex.look_around_views <= 16, source, "executor.look_around_views",
              "must be 0 to 16")
