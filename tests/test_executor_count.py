@@ -217,3 +217,12 @@ def test_drink_water_brings_two_objects_end_to_end(tmp_path):
     (subtask,) = result.goal["subtasks"]
     assert subtask["placed_count"] == 2 and subtask["success"], subtask
     assert np.all([o["reasoning"] for o in subtask["objects"]])
+    assert len({o["chosen_object"] for o in subtask["objects"]}) == 2
+    # the report shows the backend's own overlay of every decision it saved
+    from evaluation import write_report
+
+    events = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    overlays = [e["overlay"] for e in events if e["event"] == "perception" and "overlay" in e]
+    assert overlays and all((tmp_path / "run" / name).is_file() for name in overlays)
+    page = write_report(tmp_path / "run").read_text()
+    assert page.count("<figcaption>event perception") == len(overlays)
