@@ -67,6 +67,28 @@ def test_predict_returns_ranked_detections_at_input_resolution(tiny_checkpoint: 
     assert [d.score for d in batch[0]] == pytest.approx(scores, abs=1e-5)
 
 
+def test_masks_stay_inside_their_boxes_at_the_losses_calibrated_threshold(tiny_checkpoint: Path) -> None:
+    from perception.affordx.inference import inside_boxes, mask_logit_threshold
+
+    # focal alpha 0.25: a half-covered pixel is trained towards p = 0.25, i.e. logit log(1/3)
+    assert mask_logit_threshold({}) == pytest.approx(np.log(1 / 3))
+    assert mask_logit_threshold({"training": {"config": {"loss": {"mask_focal_alpha": 0.5}}}}) == 0.0
+    inside = inside_boxes(torch.tensor([[1.0, 2.0, 3.0, 3.0]]), 4, 5)[0]
+    assert inside.tolist() == [[False] * 5, [False] * 5, [False, True, True, False, False],
+                               [False] * 5]
+    model = AffordX.from_checkpoint(tiny_checkpoint)
+    model.net.mask_out[0].bias.data.fill_(5.0)  # every mask logit high: masks fill their boxes
+    rgb = np.random.default_rng(1).integers(0, 255, (90, 200, 3), dtype=np.uint8)
+    detections = model.predict(rgb, TASK)
+    assert any(d.mask.any() for d in detections)
+    for d in detections:
+        x0, y0, x1, y1 = d.box
+        ys, xs = np.nonzero(d.mask)
+        if len(xs):
+            assert xs.min() + 0.5 >= x0 and xs.max() + 0.5 <= x1
+            assert ys.min() + 0.5 >= y0 and ys.max() + 0.5 <= y1
+
+
 def test_missing_checkpoint_is_one_line(tmp_path: Path) -> None:
     with pytest.raises(CheckpointError, match="not found") as info:
         AffordX.from_checkpoint(tmp_path / "nothing.safetensors")

@@ -83,6 +83,7 @@ def test_memory_bank_evicts_the_nearest_neighbour() -> None:
 
 
 def test_soft_binary_target_loss_is_zero_for_identical_and_positive_otherwise() -> None:
+    torch.manual_seed(0)  # the result must not depend on which tests ran before
     logits = torch.randn(2, 4, 6)
     boxes = torch.rand(2, 4, 4) * 0.5 + 0.2
     same = soft_binary_target_loss({"logits": logits, "boxes": boxes}, {"logits": logits, "boxes": boxes}, 5, 2)

@@ -46,6 +46,25 @@ def image_features(backbone: EfficientNetLite0, rgb: np.ndarray | torch.Tensor,
         return backbone.features(EfficientNetLite0.normalize(x))
 
 
+def mask_logit_threshold(meta: dict) -> float:
+    """The mask logit a half-covered pixel is trained to: log(alpha / (1 - alpha)) for the
+    focal loss's foreground weight alpha recorded with the checkpoint (0.25 unless set)."""
+    loss = meta.get("training", {}).get("config", {}).get("loss", {})
+    alpha = float(loss.get("mask_focal_alpha", 0.25))
+    if not 0.0 < alpha < 1.0:
+        return 0.0
+    return float(np.log(alpha / (1.0 - alpha)))
+
+
+def inside_boxes(boxes: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """[N, H, W] bool: which pixel centres lie inside each xyxy pixel box. A mask is cut to its
+    own box (as Mask R-CNN does), since the stride-8 mask logits bleed into neighbours."""
+    ys = torch.arange(height, dtype=torch.float32)[None, :, None] + 0.5
+    xs = torch.arange(width, dtype=torch.float32)[None, None, :] + 0.5
+    x0, y0, x1, y1 = (boxes[:, k, None, None] for k in range(4))
+    return (xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)
+
+
 class AffordX:
     """The learned affordance backend (see the module docstring)."""
 
@@ -66,6 +85,7 @@ class AffordX:
         self.backbone = load_pretrained_lite0().to(device)
         self.text = shared_prompt_encoder(self.config.max_text_len, str(device))
         self._bank_for: dict[str, str | None] = {}
+        self.mask_threshold = mask_logit_threshold(self.meta)
 
     @staticmethod
     def from_checkpoint(path: str | Path, device: str = "cpu") -> "AffordX":
@@ -144,7 +164,7 @@ class AffordX:
         boxes = cxcywh_to_xyxy(out["boxes"][i, keep]).clamp(0, 1).cpu()
         boxes = boxes * torch.tensor([width, height, width, height])
         masks = F.interpolate(out["masks"][i, keep][None].float(), size=(height, width),
-                              mode="bilinear", align_corners=False)[0] > 0
-        masks = masks.cpu().numpy()
+                              mode="bilinear", align_corners=False)[0] > self.mask_threshold
+        masks = (masks.cpu() & inside_boxes(boxes, height, width)).numpy()
         return [Detection(tuple(boxes[j].tolist()), masks[j], float(scores[keep[j]]),
                           extras={"query": int(keep[j])}) for j in range(len(keep))]

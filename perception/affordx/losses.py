@@ -64,7 +64,8 @@ def box_losses(boxes: torch.Tensor, targets: list[dict], matches) -> tuple[torch
     return l1, giou
 
 
-def mask_losses(masks: torch.Tensor, targets: list[dict], matches) -> tuple[torch.Tensor, torch.Tensor]:
+def mask_losses(masks: torch.Tensor, targets: list[dict], matches,
+                alpha: float = 0.25) -> tuple[torch.Tensor, torch.Tensor]:
     pred = [masks[b, rows] for b, (rows, _) in enumerate(matches)]
     gold = [targets[b]["masks"][cols] for b, (_, cols) in enumerate(matches)]
     pred, gold = torch.cat(pred), torch.cat(gold)
@@ -75,7 +76,7 @@ def mask_losses(masks: torch.Tensor, targets: list[dict], matches) -> tuple[torc
         gold = F.interpolate(gold[:, None], size=pred.shape[-2:], mode="bilinear",
                              align_corners=False)[:, 0]
     pred, gold = pred.flatten(1), gold.flatten(1)
-    focal = sigmoid_focal(pred, gold).mean(1).sum() / len(gold)
+    focal = sigmoid_focal(pred, gold, alpha).mean(1).sum() / len(gold)
     return focal, dice_loss(pred, gold).sum() / len(gold)
 
 
@@ -170,7 +171,8 @@ def layer_losses(layer: dict, targets: list[dict], config: LossConfig) -> tuple[
 def criterion(out: dict, targets: list[dict], config: LossConfig) -> tuple[torch.Tensor, dict, list]:
     """Weighted total, the separate terms (aux layers summed into theirs), last-layer matches."""
     terms, matches = layer_losses(out, targets, config)
-    terms["mask_focal"], terms["dice"] = mask_losses(out["masks"], targets, matches)
+    terms["mask_focal"], terms["dice"] = mask_losses(out["masks"], targets, matches,
+                                                     config.mask_focal_alpha)
     terms["contrastive"] = contrastive_loss(out, targets, matches, config.temperature)
     for aux in out["aux"]:
         aux_terms, aux_matches = layer_losses(aux, targets, config)
