@@ -51,7 +51,8 @@ class ModelConfig:
 
 
 SIZES: dict[str, ModelConfig] = {
-    "slim": ModelConfig(),
+    # stride-16 and stride-32 tokens: most SimAff objects span about one stride-32 cell
+    "slim": ModelConfig(levels=(16, 32)),
     "paper": ModelConfig(d_model=256, heads=8, ffn=2048, encoder_layers=6, decoder_layers=6,
                          queries=100, fusion_layers=1, dropout=0.1, max_text_len=32,
                          contrastive_dim=64, mask_dim=128, levels=(8, 16, 32)),
@@ -67,6 +68,9 @@ class LossConfig:
     giou: float = 2.0
     dice: float = 1.0
     mask_focal: float = 2.0
+    # Foreground weight of the mask focal loss; it biases the probabilities down (a half-covered
+    # pixel is optimal at p = alpha), so inference thresholds mask logits at log(alpha / (1 - alpha)).
+    mask_focal_alpha: float = 0.25
     contrastive: float = 1.0
     dense: float = 1.0  # the encoder's dense proposals (one positive per covered token)
     no_object_weight: float = 0.1
