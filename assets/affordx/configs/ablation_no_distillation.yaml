@@ -7,10 +7,10 @@ size: slim
 seed: 0
 batch_size: 8
 warmup_steps: 50
-checkpoint_every: 100
-train_groups: 4
+checkpoint_every: 250
+train_groups: 0
 
 stages:
-  - {name: teacher, steps: 800, lr: 3.0e-4, minutes: 22}
-  - {name: student, steps: 1200, lr: 2.0e-4, init_from: teacher, minutes: 38}
+  - {name: teacher, steps: 4000, lr: 3.0e-4, minutes: 60}
+  - {name: student, steps: 4000, lr: 2.0e-4, init_from: teacher, minutes: 70}
 

@@ -1,15 +1,16 @@
 # The shipped model: slim size, a teacher on noun prompts, then the student distilled from it
 # (cluster selector over K = 3 memory-bank centres, cluster + soft binary target losses).
 #   afx train --config assets/affordx/configs/slim.yaml --data data/simaff --out runs/affordx_slim --threads 1
-# The step counts and the train_groups limit fit about an hour on the shared 2-core machine;
-# on a GPU raise them (see docs/affordx.md).
+# All 16 train groups; 4,000 + 4,000 steps took about 95 minutes on the shared 2-core machine
+# (the minutes caps are a safety net, not reached); on a GPU raise steps and batch_size
+# (see docs/affordx.md).
 size: slim
 seed: 0
 batch_size: 8
 warmup_steps: 50
-checkpoint_every: 100
-train_groups: 4
+checkpoint_every: 250
+train_groups: 0
 stages:
-  - {name: teacher, steps: 800, lr: 3.0e-4, minutes: 22}
-  - {name: distill, steps: 1200, lr: 2.0e-4, init_from: teacher, minutes: 38}
+  - {name: teacher, steps: 4000, lr: 3.0e-4, minutes: 60}
+  - {name: distill, steps: 4000, lr: 2.0e-4, init_from: teacher, minutes: 70}
 distill: {mode: cluster, clusters: 3, bank_size: 32}
