@@ -116,6 +116,10 @@ def set_default_positions(plant: MultibodyPlant, handles: RobotHandles,
             plant.GetJointByName(name, instance).set_default_positions([float(value)])
 
 
+class SimulationDiverged(RuntimeError):
+    """The integrated state became NaN or infinite."""
+
+
 class GravityCompensation(LeafSystem):
     """Feed-forward torques that cancel gravity on the robot's actuated joints.
 
@@ -147,7 +151,13 @@ class GravityCompensation(LeafSystem):
             )
 
     def _calc_all(self, context: Context, value: AbstractValue) -> None:
-        self._plant.SetPositionsAndVelocities(self._scratch, self._state.Eval(context))
+        state = self._state.Eval(context)
+        if not np.all(np.isfinite(state)):
+            # Drake would abort the whole process here; an exception lets the episode record
+            # where it stopped and keep what it produced.
+            raise SimulationDiverged(f"the simulation diverged at t = {context.get_time():.3f} s: "
+                                     "the plant state is no longer finite (an unstable contact)")
+        self._plant.SetPositionsAndVelocities(self._scratch, state)
         tau_g = self._plant.CalcGravityGeneralizedForces(self._scratch)
         value.set_value(-(self._selection @ tau_g))
 
