@@ -34,7 +34,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
-from PIL import Image
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
@@ -355,10 +354,9 @@ class Executor:
         # Imported here: the Afford-X package loads torch, which oracle runs never need.
         from perception.affordx.prediction_overlay import draw_prediction
 
-        path = self.run_dir.images / f"{frame.camera}_{frame.index:04d}_overlay.png"
         rgb = np.ascontiguousarray(frame.color[..., :3])
-        Image.fromarray(draw_prediction(rgb, task, detections, self.threshold)).save(path)
-        return str(path.relative_to(self.run_dir.root))
+        return self.run_dir.save_frame_image(
+            frame, "overlay", draw_prediction(rgb, task, detections, self.threshold))
 
     def _identify(self, label: np.ndarray, mask: np.ndarray) -> tuple[str, str]:
         """The object under most of a mask (the renderer's truth, used to score outcomes)."""

@@ -76,19 +76,19 @@ class RunDirectory:
         self._events.write(json.dumps({"event": kind, **fields}, sort_keys=True) + "\n")
         self._events.flush()
 
+    def save_frame_image(self, frame: CameraFrame, kind: str, rgb: np.ndarray) -> str:
+        """``images/<camera>_<index>_<kind>.png``; returns its path relative to the root."""
+        path = self.images / f"{frame.camera}_{frame.index:04d}_{kind}.png"
+        Image.fromarray(np.ascontiguousarray(rgb)).save(path)
+        return str(path.relative_to(self.root))
+
     def save_frame(self, frame: CameraFrame) -> dict[str, str]:
         """PNGs for people and an npz for programs; returns paths relative to the root."""
-        stem = f"{frame.camera}_{frame.index:04d}"
-        paths = {
-            "color": self.images / f"{stem}_color.png",
-            "depth": self.images / f"{stem}_depth.png",
-            "label": self.images / f"{stem}_label.png",
-        }
-        Image.fromarray(frame.color[..., :3]).save(paths["color"])
-        Image.fromarray(depth_to_rgb(frame.depth)).save(paths["depth"])
-        Image.fromarray(label_to_rgb(frame.label)).save(paths["label"])
-        raw = self.frames / f"{stem}.npz"
+        paths = {"color": self.save_frame_image(frame, "color", frame.color[..., :3]),
+                 "depth": self.save_frame_image(frame, "depth", depth_to_rgb(frame.depth)),
+                 "label": self.save_frame_image(frame, "label", label_to_rgb(frame.label))}
+        raw = self.frames / f"{frame.camera}_{frame.index:04d}.npz"
         np.savez_compressed(raw, rgb=frame.color[..., :3], depth=frame.depth, label=frame.label,
                             time=frame.time)
-        paths["raw"] = raw
-        return {kind: str(path.relative_to(self.root)) for kind, path in paths.items()}
+        paths["raw"] = str(raw.relative_to(self.root))
+        return paths
