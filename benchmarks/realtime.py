@@ -8,6 +8,11 @@ For smoke.yaml and build_workspace.yaml, with only the head camera on at 640x480
 and asynchronous rendering (``RgbdSensorAsync``, ``output_delay: 0.05``). Render times
 per image kind come from the synchronous runs. Each configuration runs ``--repeats``
 times in turn and the best is reported, since these machines are shared and noisy.
+
+A second table prices the contact model while the gripper holds something:
+tabletop_grasp.yaml (the fixed arm grasps a box and lifts it), physics only, with point
+contact everywhere against the default hydroelastic-with-fallback (compliant finger pads
+pressing patches into rigid object hulls; every other pair stays point contact).
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from systems.station import build_station  # noqa: E402
 
 SCENARIOS = ("smoke", "build_workspace")
 MODES = ("physics only", "camera sync", "camera async")
+CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
 
 
 def _configure(scenario: Scenario, mode: str, seconds: float) -> Scenario:
@@ -70,6 +76,26 @@ def _run_once(scenario: Scenario) -> dict[str, float]:
     return result
 
 
+def _grasp_once(contact_model: str) -> dict[str, float]:
+    """tabletop_grasp.yaml without cameras under ``contact_model``: its real-time factor
+    and how far the box rose."""
+    scenario = load_scenario(REPO / "scenarios" / "tabletop_grasp.yaml")
+    scenario.cameras = {}
+    scenario.plant_config.contact_model = contact_model
+    station = build_station(scenario, resolve_layout(scenario, "benchmark"),
+                            frame_sink=lambda frame: None)
+    simulator = Simulator(station.diagram)
+    simulator.Initialize()
+    context = station.plant.GetMyContextFromRoot(simulator.get_context())
+    body = station.object_body("target")
+    z0 = station.plant.EvalBodyPoseInWorld(context, body).translation()[2]
+    start = time.perf_counter()
+    simulator.AdvanceTo(scenario.simulation_duration)
+    wall = time.perf_counter() - start
+    z1 = station.plant.EvalBodyPoseInWorld(context, body).translation()[2]
+    return {"rtf": scenario.simulation_duration / wall, "rise": z1 - z0}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per run")
@@ -101,6 +127,22 @@ def main() -> None:
     console.print(table)
     console.print("Render times are medians over synchronous frames (the first frame, which "
                   "warms up the renderer, is left out).")
+
+    grasp: dict[str, dict[str, float]] = {}
+    for _ in range(args.repeats):
+        for model in CONTACT_MODELS:
+            console.log(f"tabletop_grasp: {model}")
+            run = _grasp_once(model)
+            if model not in grasp or run["rtf"] > grasp[model]["rtf"]:
+                grasp[model] = run
+    table = Table(title=f"Contact model while grasping: tabletop_grasp.yaml, physics only, "
+                        f"best of {args.repeats}")
+    for column in ("contact model", "real-time factor", "box rose (m)", "time vs point"):
+        table.add_column(column, justify="left" if column == "contact model" else "right")
+    for model, run in grasp.items():
+        table.add_row(model, f"{run['rtf']:.2f}", f"{run['rise']:.3f}",
+                      f"{grasp['point']['rtf'] / run['rtf']:.2f}x")
+    console.print(table)
 
 
 if __name__ == "__main__":

@@ -67,9 +67,9 @@ class GraspConfig:
     min_contact_points: int = 2
     friction_cone_deg: float = 40.0  # normals within this of the closing axis
     pregrasp_distance: float = 0.10  # m back along the approach
-    # Clearances to furniture: a little more than the planning scene's paddings (2 and 5 mm)
+    # Clearances to furniture: a little more than the planning scene's paddings (0.5 and 5 mm)
     # so that the IK solution, within its tolerance, is collision-free there too.
-    finger_margin: float = 0.003  # m, pads vs furniture
+    finger_margin: float = 0.001  # m, pads vs furniture (table tops: flat objects need it low)
     palm_margin: float = 0.006  # m, palm and wrist vs furniture
     max_checked: int = 300  # candidates collision-checked, best first
     # ... but at most this many in a row from one approach direction: the top-scored

@@ -51,7 +51,7 @@ class SceneConfig:
     edge_step_size: float = 0.02  # rad between checked configurations along an edge
     arm_padding: float = 0.015  # arm links vs the world
     palm_padding: float = 0.005  # palm, wrist flange and a held object vs the world
-    finger_padding: float = 0.002  # pads vs the world near a grasp or a place (table tops)
+    finger_padding: float = 0.0005  # pads vs the world near a grasp or a place (table tops)
     free_finger_padding: float = 0.01  # pads vs the world in free-space moves
 
 

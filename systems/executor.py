@@ -43,7 +43,7 @@ from perception.pointcloud import depth_to_cloud
 from planning.arm_motion import ArmSegment
 from planning.decomposition import SubTask
 from planning.failures import PlanningFailure
-from planning.grasp import GraspConfig, plan_grasps
+from planning.grasp import GraspConfig, UnreachableGrasps, alternative_standoffs, plan_grasps
 from planning.navigation import (
     ARM_MOUNT_XY,
     HEAD_CAMERA_XY,
@@ -531,7 +531,9 @@ class Executor:
                 raise SubTaskFailure("no_viewpoint", pose.reason)
             self._drive(pose, why="viewpoint")
             self._set_head(self._look_tilt(target_xyz))
-        for grasp_try in range(1, self.config.max_grasps + 1):
+        visited = [self.base_pose()]  # base poses grasps were planned from
+        moves = grasp_try = 0
+        while True:
             with self._phase("perceive"):
                 frame, candidates = self._perceive(task, set())
                 match = _nearest(candidates, target_xyz, choice.name)
@@ -539,13 +541,15 @@ class Executor:
                     raise SubTaskFailure("lost", "the target is not seen from the viewpoint")
                 target_xyz = match.centroid
                 reach = float(np.linalg.norm(mount_xy(self.base_pose()) - target_xyz[:2]))
-                if reach > MAX_REACH:  # seen from afar: closer, with the arm's mount in reach
-                    self._approach_for_grasp(target_xyz)
+                # seen from afar: closer, with the arm's mount in reach (not after a
+                # deliberate move to another grasp pose, which may stand a little further)
+                if reach > MAX_REACH and not moves and self._approach_for_grasp(target_xyz):
                     frame, candidates = self._perceive(task, set())
                     match = _nearest(candidates, target_xyz, choice.name)
                     if match is None:
                         raise SubTaskFailure("lost", "the target is not seen from the grasp pose")
                     target_xyz = match.centroid
+                    visited.append(self.base_pose())
                 target = self._target_view(frame, match)
             placement = RobotPlacement.mobile(*self.base_pose(), float(self._head_tilt()))
             with self._phase("grasp_planning"):
@@ -556,11 +560,15 @@ class Executor:
                                      support_z=target.support.top, scene=scene,
                                      q_seed=STOW, config=GraspConfig(max_grasps=8),
                                      rng=self.rng)
-            self._event("grasp_plan", object=choice.name, attempt=grasp_try,
+            self._event("grasp_plan", object=choice.name, attempt=grasp_try + 1,
                         found=not isinstance(grasps, PlanningFailure),
                         reason=grasps.reason if isinstance(grasps, PlanningFailure) else "",
                         grasps=0 if isinstance(grasps, PlanningFailure) else len(grasps.grasps))
             if isinstance(grasps, PlanningFailure):
+                if moves < self.config.max_standoffs and self._move_for_grasp(
+                        target_xyz, grasps, visited):
+                    moves += 1
+                    continue
                 raise SubTaskFailure("no_grasp", grasps.reason)
             ranked = rank_for_holding(grasps.grasps, target.object_points)
             with self._phase("motion_planning"):
@@ -569,6 +577,10 @@ class Executor:
                                  self._arm_limits(scene), self.rng, min_lift=clear)
             if isinstance(pick, PlanningFailure):
                 self._event("pick_plan", object=choice.name, ok=False, reason=pick.reason)
+                if moves < self.config.max_standoffs and self._move_for_grasp(
+                        target_xyz, pick, visited):
+                    moves += 1
+                    continue
                 raise SubTaskFailure(pick.kind, f"pick: {pick.reason}")
             self._event("pick_plan", object=choice.name, ok=True,
                         width=round(pick.grasp.width, 4), score=round(pick.grasp.score, 3),
@@ -579,6 +591,7 @@ class Executor:
                 lifted = self._execute_pick(pick, choice.name)
             if lifted:
                 break
+            grasp_try += 1
             self._event("grasp_failed", object=choice.name, attempt=grasp_try)
             self._recover()
             if grasp_try == self.config.max_grasps:
@@ -591,14 +604,39 @@ class Executor:
             raise SubTaskFailure("place", "the object does not rest on the goal top")
         self.placed.append((choice.name, self.object_pose(choice.name).translation()[:2].copy()))
 
-    def _approach_for_grasp(self, target_xyz: np.ndarray) -> None:
+    def _approach_for_grasp(self, target_xyz: np.ndarray) -> bool:
+        """Drive to a pose with the arm's mount ``grasp_reach`` from the target; False (and
+        an event) when none is free: the grasp is then planned from here, the arm's reach
+        decides, and other base poses follow (``_move_for_grasp``)."""
         pose = self.planner.standoff_pose(target_xyz[:2], self.config.grasp_reach, ARM_MOUNT_XY,
                                           prefer_xy=self.base_pose()[:2],
                                           extra=(0.0, 0.05, 0.1))
         if isinstance(pose, PlanningFailure):
-            raise SubTaskFailure("unreachable", f"no grasp pose: {pose.reason}")
+            self._event("grasp_pose", ok=False, reason=pose.reason)
+            return False
         self._drive(pose, why="grasp pose")
         self._set_head(self._look_tilt(target_xyz))
+        return True
+
+    def _move_for_grasp(self, target_xyz: np.ndarray, failure: PlanningFailure,
+                        visited: list[np.ndarray]) -> bool:
+        """After no grasp (or no arm path) from here: drive to another free base pose round
+        the target, facing along the collision-free but out-of-reach grasps first, and look
+        at it again; False when there is none left to try."""
+        grasps = failure.grasps if isinstance(failure, UnreachableGrasps) else ()
+        options = alternative_standoffs(self.planner, target_xyz[:2], self.base_pose(),
+                                        grasps=grasps, distance=self.config.grasp_reach,
+                                        count=3, visited=visited)
+        for pose in options:
+            visited.append(pose)
+            try:
+                self._drive(pose, why="another grasp pose")
+            except SubTaskFailure as error:
+                self._event("grasp_pose", ok=False, reason=str(error))
+                continue
+            self._set_head(self._look_tilt(target_xyz))
+            return True
+        return False
 
     def _head_tilt(self) -> float:
         return float(self.plant.GetPositions(self._plant_context(), self.station.robot.base)[3])

@@ -95,10 +95,12 @@ def pad_overlap(grasp: Grasp, points: np.ndarray, pad_half_width: float = 0.01) 
 
 def rank_for_holding(grasps: list[Grasp], points: np.ndarray, deep: float = 0.03
                      ) -> list[Grasp]:
-    """Grasps whose pads overlap the object at least ``deep`` first, the planner's order kept
-    within each group (physics grasping holds by friction alone)."""
+    """Grasps whose pads overlap the object at least ``deep`` first, in the planner's order;
+    then the shallower ones, deepest first (physics grasping holds by friction alone: on a
+    flat object lying on a table a few millimetres more of pad on its body decide)."""
     overlaps = [pad_overlap(g, points) for g in grasps]
-    order = sorted(range(len(grasps)), key=lambda k: (overlaps[k] < deep, k))
+    order = sorted(range(len(grasps)),
+                   key=lambda k: (overlaps[k] < deep, k if overlaps[k] >= deep else -overlaps[k]))
     return [grasps[k] for k in order]
 
 

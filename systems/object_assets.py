@@ -27,12 +27,14 @@ from scipy.spatial import ConvexHull, QhullError
 from perception.objects import ObjectSpec
 
 # Bumped when the files written here change, so old cache folders are not reused.
-SDF_WRITER_VERSION = 1
+SDF_WRITER_VERSION = 3
 MODEL_FILE = "model.sdf"
 _SMOOTH_ANGLE_RAD = np.deg2rad(30.0)
 # Small spheres under the resting face so that point contact has a support polygon.
 SUPPORT_RADIUS = 0.001
 SUPPORT_COUNT = 8
+# Largest to smallest principal moment of inertia at most (see conditioned_inertia).
+MAX_INERTIA_RATIO = 8.0
 
 
 def default_cache_dir() -> Path:
@@ -104,17 +106,31 @@ def export_obj(mesh: trimesh.Trimesh, path: Path, smooth: bool = True) -> None:
 
 
 def _inertial(spec: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
-    """(centre of mass, 3x3 inertia about it) for the object's mass, uniform density."""
+    """(centre of mass, 3x3 inertia about it) for the object's mass, uniform density, its
+    smallest principal moments raised by :func:`conditioned_inertia`."""
     mass = float(spec.mass_kg)
     combined = spec.combined_mesh()
     if combined.is_volume and combined.volume > 0:
         scale = mass / float(combined.volume)
-        return np.asarray(combined.center_mass, dtype=float), np.asarray(combined.moment_inertia) * scale
+        return (np.asarray(combined.center_mass, dtype=float),
+                conditioned_inertia(np.asarray(combined.moment_inertia) * scale))
     # Not a closed volume: a solid box of the bounding extents.
     lo, hi = combined.bounds
     x, y, z = hi - lo
     inertia = mass / 12.0 * np.diag([y * y + z * z, x * x + z * z, x * x + y * y])
-    return (lo + hi) / 2.0, inertia
+    return (lo + hi) / 2.0, conditioned_inertia(inertia)
+
+
+def conditioned_inertia(inertia: np.ndarray, ratio: float = MAX_INERTIA_RATIO) -> np.ndarray:
+    """``inertia`` with every principal moment at least the largest / ``ratio``.
+
+    The discrete solver takes the gyroscopic torque explicitly; a long thin object (an
+    88 cm umbrella: moments 140 : 1) knocked into a spin at tens of rad/s gains angular
+    velocity about its long axis each 10 ms step until the state is no longer finite. A
+    thicker axis costs nothing visible in a grasp, a carry or a fall."""
+    moments, axes = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    floor = float(moments.max()) / ratio
+    return (axes * np.maximum(moments, floor)) @ axes.T
 
 
 def _support_points(spec: ObjectSpec, count: int = SUPPORT_COUNT) -> np.ndarray:
@@ -213,10 +229,11 @@ def _write_model(spec: ObjectSpec, model_name: str, folder: Path) -> None:
         sdf_document(comment, model_name, spec.mass_kg, com, inertia, body))
 
 
-def _proximity_xml(mu: str) -> str:
+def _proximity_xml(mu: str, rigid_hydroelastic: bool = False) -> str:
+    hydro = "\n          <drake:rigid_hydroelastic/>" if rigid_hydroelastic else ""
     return f"""        <drake:proximity_properties>
           <drake:mu_dynamic>{mu}</drake:mu_dynamic>
-          <drake:mu_static>{mu}</drake:mu_static>
+          <drake:mu_static>{mu}</drake:mu_static>{hydro}
         </drake:proximity_properties>"""
 
 
@@ -224,7 +241,7 @@ def convex_collision_xml(name: str, uri: str, mu: str) -> str:
     """A ``<collision>`` of a convex OBJ (``drake:declare_convex``) with friction ``mu``."""
     return f"""      <collision name="{name}">
         <geometry><mesh><uri>{escape(uri)}</uri><drake:declare_convex/></mesh></geometry>
-{_proximity_xml(mu)}
+{_proximity_xml(mu, rigid_hydroelastic=True)}
       </collision>"""
 
 

@@ -317,6 +317,10 @@ class ExecutorConfig:
     # executions per object (next best grasp after a failed lift).
     max_objects: int = 3
     max_grasps: int = 2
+    # Other base poses tried per object when no grasp is collision-free and reachable (or
+    # no arm path exists) from the current one: the base moves round the target, facing
+    # along the out-of-reach grasps first (planning.grasp.alternative_standoffs).
+    max_standoffs: int = 2
     # Look around when nothing scores above the threshold: base turns of this step, at
     # most this many extra views.
     look_around_views: int = 7
@@ -367,7 +371,7 @@ def _default_plant_config() -> MultibodyPlantConfig:
     # near-rigid regularisation lets a squeezed object creep out of the fingers at this
     # step (the lift test drops the box), so it is off.
     return MultibodyPlantConfig(
-        time_step=0.01, contact_model="point", discrete_contact_approximation="sap",
+        time_step=0.01, contact_model="hydroelastic_with_fallback", discrete_contact_approximation="sap",
         sap_near_rigid_threshold=0.0,
     )
 
@@ -587,6 +591,7 @@ def _validate_executor(scenario: Scenario, source: str) -> None:
         _require(1 <= getattr(ex, name) <= 10, source, f"executor.{name}", "must be 1 to 10")
     _require(0 <= ex.look_around_views <= 16, source, "executor.look_around_views",
              "must be 0 to 16")
+    _require(0 <= ex.max_standoffs <= 6, source, "executor.max_standoffs", "must be 0 to 6")
     for name in ("look_around_step_deg", "lift_check", "hold_seconds", "grasp_reach",
                  "max_subtask_sim_s"):
         value = getattr(ex, name)

@@ -34,11 +34,24 @@ def furniture_boxes(layout: Layout) -> list[ObstacleBox]:
     return [box for piece in layout.furniture for box in piece_boxes(piece)]
 
 
+FLOOR_APRON = 1.0  # m the floor reaches beyond the walls' outer faces
+FLOOR_DEPTH = 0.5  # m, the floor's thickness (its top is z = 0)
+
+
+def floor_box(room: RoomConfig) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Centre and size of the floor slab: wider than the room and deep, so that nothing
+    pushed through a wall or the floor's edge leaves the world (see ``station.add_room``)."""
+    sx, sy = room.size
+    t = room.wall_thickness
+    return ((0.0, 0.0, -FLOOR_DEPTH / 2),
+            (sx + 2 * (t + FLOOR_APRON), sy + 2 * (t + FLOOR_APRON), FLOOR_DEPTH))
+
+
 def room_boxes(room: RoomConfig) -> list[ObstacleBox]:
     """Floor and walls, as the station builds them."""
     sx, sy = room.size
     t, h = room.wall_thickness, room.wall_height
-    return [ObstacleBox((0.0, 0.0, -0.05), (sx + 2 * t, sy + 2 * t, 0.1), 0.0, "floor"),
+    return [ObstacleBox(*floor_box(room), 0.0, "floor"),
             ObstacleBox(((sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), 0.0, "wall_east"),
             ObstacleBox((-(sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), 0.0, "wall_west"),
             ObstacleBox((0.0, (sy + t) / 2, h / 2), (sx, t, h), 0.0, "wall_north"),

@@ -39,6 +39,7 @@ from systems.layout import Layout, placed_spec
 from systems.object_assets import object_sdf_path
 from systems.user_assets import ModelFileSpec, UserObjectSpec, user_model_sdf
 from systems.robot import GravityCompensation, RobotHandles, add_robot, command_vector
+from systems.scene_geometry import floor_box
 from systems.replay import EpisodeRecording, add_recording
 from systems.robot import mount_transform, set_default_positions
 from systems.scenario import JointKnot, RoomConfig, Scenario
@@ -93,12 +94,17 @@ class Station:
 
 
 def add_room(plant: MultibodyPlant, room: RoomConfig) -> None:
-    """Floor and four walls, registered on the world body (render label 0)."""
+    """Floor and four walls, registered on the world body (render label 0).
+
+    The floor reaches ``FLOOR_APRON`` beyond the walls and is ``FLOOR_DEPTH`` thick: an
+    object knocked hard against a wall (a long umbrella swinging out of the fingers) can be
+    pushed through a 10 cm slab of point contact; outside the floor it would fall for ever
+    until the state is no longer finite. The floor is never seen from inside the room."""
     world = plant.world_body()
     sx, sy = room.size
     t, h = room.wall_thickness, room.wall_height
     boxes = [
-        ("floor", (0.0, 0.0, -0.05), (sx + 2 * t, sy + 2 * t, 0.1), FLOOR_COLOR),
+        ("floor", *floor_box(room), FLOOR_COLOR),
         ("wall_east", ((sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), WALL_COLOR),
         ("wall_west", (-(sx + t) / 2, 0.0, h / 2), (t, sy + 2 * t, h), WALL_COLOR),
         ("wall_north", (0.0, (sy + t) / 2, h / 2), (sx, t, h), WALL_COLOR),

@@ -118,6 +118,18 @@ def test_deep_grasps_rank_before_rim_grasps():
     assert pad_overlap(_grasp_from_above(0.5, 0.06), points) == 0.0  # nothing between
 
 
+def test_on_a_flat_object_the_deepest_of_the_shallow_grasps_comes_first():
+    """A spoon-like strip 6 mm thick: no grasp reaches 3 cm down it, and the pads' last
+    millimetres on its body decide whether friction holds it."""
+    rng = np.random.default_rng(1)
+    points = np.column_stack([rng.uniform(-0.08, 0.08, 3000), rng.uniform(-0.01, 0.01, 3000),
+                              rng.uniform(0.0, 0.006, 3000)])
+    # fingertips (2 cm beyond the tool frame) 4.5, 2 and 0.5 mm above the strip's bottom
+    high, middle, low = (_grasp_from_above(z, 0.02) for z in (0.0245, 0.022, 0.0205))
+    assert pad_overlap(high, points) < pad_overlap(middle, points) < pad_overlap(low, points)
+    assert rank_for_holding([high, middle, low], points) == [low, middle, high]
+
+
 def test_goal_region_and_support_lookup():
     scenario = load_scenario(DRINK)
     layout = resolve_layout(scenario, str(DRINK))
@@ -148,6 +160,7 @@ def test_the_nearest_candidate_is_the_target_within_the_match_radius():
 @pytest.mark.parametrize("text, field", [
     ("{executor: {grasp_mode: glue}}", "executor.grasp_mode"),
     ("{executor: {max_objects: 0}}", "executor.max_objects"),
+    ("{executor: {max_standoffs: -1}}", "executor.max_standoffs"),
     ("{executor: {hold_seconds: -1}}", "executor.hold_seconds"),
     ("{executor: {snapshot_camera: nope}}", "executor.snapshot_camera"),
     ("{robot: {motion: [{time: 1.0, head_tilt_deg: 20}]}}", "robot.motion"),

@@ -23,7 +23,7 @@ from perception.objects import (
     generate_object,
     num_variants,
 )
-from systems.object_assets import object_sdf_path
+from systems.object_assets import MAX_INERTIA_RATIO, conditioned_inertia, object_sdf_path
 
 FIRST = ("mug", "cup", "bottle", "bowl", "plate", "book", "notebook", "pen", "laptop", "lamp", "box", "sponge")
 # The names the knowledge base refers to: exactly these, spelled so.
@@ -286,6 +286,21 @@ def test_sdf_per_category_parses_with_mass_and_geometry(tmp_path):
         body = plant.GetBodyByName("body", model)
         assert body.default_mass() == pytest.approx(spec.mass_kg, rel=1e-6)
         assert len(plant.GetCollisionGeometriesForBody(body)) >= 1
+        M = body.default_spatial_inertia()  # about the body origin (bottom centre)
+        moments = M.Shift(M.get_com()).CalcRotationalInertia().CalcPrincipalMomentsOfInertia()
+        assert moments.max() <= MAX_INERTIA_RATIO * moments.min() * (1 + 1e-6), c
+
+
+def test_long_thin_inertias_are_conditioned_and_keep_their_axes():
+    """An umbrella's 140 : 1 moments (explicit gyroscopic terms blow up when it spins) are
+    raised to at most 8 : 1 about the same principal axes; a round bowl's stay as they are."""
+    R = np.linalg.qr(np.random.default_rng(0).normal(size=(3, 3)))[0]
+    thin = R @ np.diag([3.6e-4, 0.05, 0.05]) @ R.T
+    moments, axes = np.linalg.eigh(conditioned_inertia(thin))
+    assert moments == pytest.approx([0.05 / MAX_INERTIA_RATIO, 0.05, 0.05])
+    assert abs(axes[:, 0] @ R[:, 0]) == pytest.approx(1.0)  # the long axis is still the long one
+    round_ = np.diag([0.002, 0.002, 0.003])
+    assert conditioned_inertia(round_) == pytest.approx(round_)
 
 
 def test_sdf_cache_reuse_and_location(tmp_path, monkeypatch):

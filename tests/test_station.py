@@ -140,6 +140,32 @@ def test_gripper_closes_on_a_box_and_holds_it_while_lifting() -> None:
     assert fingers.sum() > 0.01
 
 
+def test_finger_pads_meet_objects_with_hydroelastic_patches() -> None:
+    """Pads compliant, object hulls rigid, the plant on hydroelastic-with-fallback: a pad
+    then presses a patch (torsional friction, several points) into what it holds instead of
+    one point per pad, about which a held spoon or mug pivots out."""
+    scenario, station = _build(None, "{objects: [{name: target, category: spoon, surface: floor,"
+                                     " xy: [1.0, 0.0]}]}")
+    assert station.plant.get_contact_model().name == "kHydroelasticWithFallback"
+    inspector = station.scene_graph.model_inspector()
+
+    def compliance(body) -> set:
+        kinds = set()
+        for geometry in station.plant.GetCollisionGeometriesForBody(body):
+            props = inspector.GetProximityProperties(geometry)
+            if props.HasProperty("hydroelastic", "compliance_type"):
+                # (the type's value has no Python binding; a compliant one has a modulus)
+                kinds.add("compliant" if props.HasProperty("hydroelastic", "hydroelastic_modulus")
+                          else "rigid")
+            else:
+                kinds.add(None)  # point contact only (the object's support feet)
+        return kinds
+
+    for finger in ("finger_left", "finger_right"):
+        assert compliance(station.plant.GetBodyByName(finger, station.robot.arm)) == {"compliant"}
+    assert compliance(station.object_body("target")) == {"rigid", None}  # hull, feet
+
+
 def test_tabletop_grasp_scenario_lifts_its_box() -> None:
     """The shipped fixed-arm demo still grasps: its stored joint knots match the robot."""
     path = REPO / "scenarios" / "tabletop_grasp.yaml"

@@ -242,6 +242,9 @@
       <drake:proximity_properties>
         <drake:mu_dynamic value="1.0"/>
         <drake:mu_static value="1.0"/>
+        <drake:compliant_hydroelastic/>
+        <drake:hydroelastic_modulus value="1.0e7"/>
+        <drake:hunt_crossley_dissipation value="5.0"/>
       </drake:proximity_properties>
     </collision>
   </link>
@@ -270,6 +273,9 @@
       <drake:proximity_properties>
         <drake:mu_dynamic value="1.0"/>
         <drake:mu_static value="1.0"/>
+        <drake:compliant_hydroelastic/>
+        <drake:hydroelastic_modulus value="1.0e7"/>
+        <drake:hunt_crossley_dissipation value="5.0"/>
       </drake:proximity_properties>
     </collision>
   </link>
