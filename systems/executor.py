@@ -111,6 +111,8 @@ class Candidate:
     points: np.ndarray  # world points under the mask
     name: str  # the object under most of the mask (ground truth, for checks and events)
     category: str
+    # later sub-tasks the backend also finds this object for, on the same frame
+    needed_later: tuple[str, ...] = ()
 
 
 class SubTaskFailure(Exception):
@@ -148,6 +150,7 @@ class Executor:
         self.goal_top = top_box(station.layout.piece(scenario.task.goal_place))
         self.rng = np.random.default_rng(scenario.random_seed)
         self.placed: list[tuple[str, np.ndarray]] = []  # (object name, world xy)
+        self._later: list[str] = []  # the tasks of the sub-tasks still to come
         self.frames = 0
         self.outcome = GoalOutcome(scenario.task.goal, getattr(backend, "name", "backend"),
                                    self.config.grasp_mode)
@@ -182,6 +185,15 @@ class Executor:
 
     def arm_q(self) -> np.ndarray:
         return np.array(self.plant.GetPositions(self._plant_context(), self.station.robot.arm)[:7])
+
+    def _fingers_hold(self, width: float) -> bool:
+        """Proprioception, as a real gripper knows it: the fingers stand apart by at least
+        half way from their closed command to the grasp's contact width (an object between
+        them); with nothing there they close to the command."""
+        opening = float(np.sum(self.plant.GetPositions(self._plant_context(),
+                                                       self.station.robot.arm)[7:9]))
+        closed = max(0.0, width - 2 * SQUEEZE)
+        return opening >= closed + 0.5 * (width - closed)
 
     def object_pose(self, name: str) -> RigidTransform:
         return self.station.object_body(name).EvalPoseInWorld(self._plant_context())
@@ -290,6 +302,18 @@ class Executor:
                     return self.base_pose()
         raise SubTaskFailure("no_base_path", "boxed in: no free pose within 0.8 m")
 
+    def _back_off(self, distance: float) -> None:
+        """Straight back along the heading, as far as ``distance`` where the base stays
+        free (in 5 cm steps)."""
+        pose = self.base_pose()
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
+        for k in range(int(round(distance / 0.05)), 0, -1):
+            back = pose - np.array([c, s, 0.0]) * 0.05 * k
+            if base_only.segment_free(pose, back):
+                self._straight_base(back)
+                return
+
     def _straight_base(self, goal: np.ndarray) -> None:
         """A short straight base move (backing off), timed by TOPPRA."""
         start = self.base_pose()
@@ -313,7 +337,10 @@ class Executor:
             self.save_frame(frame)
         return frame
 
-    def _perceive(self, task: str, exclude: set[str]) -> tuple[CameraFrame, list[Candidate]]:
+    def _perceive(self, task: str, exclude: set[str], choosing: bool = True
+                  ) -> tuple[CameraFrame, list[Candidate]]:
+        """The head frame's candidates for ``task``; when ``choosing`` an object (not
+        re-perceiving a chosen one), each marked with the later sub-tasks it serves too."""
         frame = self._render("head")
         rgb = frame.color[..., :3]
         if callable(getattr(self.backend, "set_labels", None)):
@@ -333,13 +360,21 @@ class Executor:
             if name in exclude or self._already_placed(centroid):
                 continue
             candidates.append(Candidate(detection, centroid, points, name, category))
+        for later in self._later if candidates and choosing else ():
+            for found in above_threshold(self.backend.predict(rgb, later), self.threshold):
+                name, _ = self._identify(frame.label, found.mask)
+                for candidate in candidates:
+                    if name and candidate.name == name:
+                        candidate.needed_later += (later,)
         overlay = self._save_overlay(frame, task, detections)
         self._event("perception", task=task, frame=frame.index,
                     detections=[{"score": round(d.score, 3), "category": d.category,
                                  "pixels": d.area} for d in detections[:8]],
                     candidates=[{"object": c.name, "category": c.category,
                                  "score": round(c.detection.score, 3),
-                                 "xyz": [round(float(v), 3) for v in c.centroid]}
+                                 "xyz": [round(float(v), 3) for v in c.centroid],
+                                 **({"needed_later": list(c.needed_later)}
+                                    if c.needed_later else {})}
                                 for c in candidates],
                     **({"overlay": overlay} if overlay else {}))
         return frame, candidates
@@ -380,10 +415,16 @@ class Executor:
         return float(np.clip(tilt, math.radians(-29.0), math.radians(74.0)))
 
     def _find(self, task: str, exclude: set[str], returning: bool = False) -> list[Candidate]:
-        """Perceive; when nothing serves the task here, turn on the spot and look again."""
+        """Perceive; when nothing serves the task here, turn on the spot and look again.
+
+        Objects the backend also finds for a later sub-task are kept for it while another
+        serves this one: with only those in view the robot looks around for another first,
+        and takes the best of them when there is none (a mug serves "hold pens" too, and
+        taken for it, leaves "drink coffee" nothing)."""
         _, candidates = self._perceive(task, exclude)
-        if candidates:
-            return candidates
+        if _spare_first(candidates):
+            return _spare_first(candidates)
+        fallback = candidates
         self._set_head(math.radians(LOOK_TILT_DEG))
         step = math.radians(self.config.look_around_step_deg)
         for view in range(1, self.config.look_around_views + 1):
@@ -396,15 +437,19 @@ class Executor:
                 continue
             _, candidates = self._perceive(task, exclude)
             self._event("look_around", view=view, turned=True, found=len(candidates))
-            if candidates:
-                return candidates
+            if _spare_first(candidates):
+                return _spare_first(candidates)
+            fallback = fallback or candidates
         if np.linalg.norm(self.base_pose()[:2] - self.home[:2]) > 0.5 and not returning:
             try:  # nothing near here: look around again from where the robot started
                 self._drive(self.home, why="back to the start to look around")
             except SubTaskFailure:
-                return []
-            return self._find(task, exclude, returning=True)
-        return []
+                return fallback
+            return self._find(task, exclude, returning=True) or fallback
+        if fallback:
+            self._event("needed_later_taken", task=task, object=fallback[0].name,
+                        needed_by=list(fallback[0].needed_later))
+        return fallback
 
     def _target_view(self, frame: CameraFrame, candidate: Candidate) -> PerceivedTarget:
         """Split the view's cloud by the detection's mask into object and scene clouds."""
@@ -424,8 +469,10 @@ class Executor:
     # ------------------------------------------------------------------ the goal
     def run(self, subtasks: list[str | SubTask]) -> GoalOutcome:
         """Each sub-task in order: a text (one object) or a SubTask whose count says how many."""
+        tasks = [s if isinstance(s, str) else s.task for s in subtasks]
         for index, subtask in enumerate(subtasks):
-            task = subtask if isinstance(subtask, str) else subtask.task
+            task = tasks[index]
+            self._later = list(dict.fromkeys(t for t in tasks[index + 1:] if t != task))
             count = 1 if isinstance(subtask, str) else max(1, subtask.count or 1)
             self.stage = f"subtask {index + 1}/{len(subtasks)}: {task}"
             outcome = SubTaskOutcome(task, count=count)
@@ -492,6 +539,8 @@ class Executor:
                 break
             except SubTaskFailure as failure:
                 item.failure = str(failure)
+                if failure.kind == "dropped":  # where it fell it may serve still: look again
+                    taken.discard(choice.name)
                 self._event("attempt_failed", task=task, object=choice.name, item=item_index,
                             count=count, failure=failure.kind, reason=failure.reason)
                 self._recover()
@@ -535,7 +584,7 @@ class Executor:
         moves = grasp_try = 0
         while True:
             with self._phase("perceive"):
-                frame, candidates = self._perceive(task, set())
+                frame, candidates = self._perceive(task, set(), choosing=False)
                 match = _nearest(candidates, target_xyz, choice.name)
                 if match is None:
                     raise SubTaskFailure("lost", "the target is not seen from the viewpoint")
@@ -544,7 +593,7 @@ class Executor:
                 # seen from afar: closer, with the arm's mount in reach (not after a
                 # deliberate move to another grasp pose, which may stand a little further)
                 if reach > MAX_REACH and not moves and self._approach_for_grasp(target_xyz):
-                    frame, candidates = self._perceive(task, set())
+                    frame, candidates = self._perceive(task, set(), choosing=False)
                     match = _nearest(candidates, target_xyz, choice.name)
                     if match is None:
                         raise SubTaskFailure("lost", "the target is not seen from the grasp pose")
@@ -710,6 +759,9 @@ class Executor:
             break
         else:
             raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
+        if not self._fingers_hold(width):
+            raise SubTaskFailure("dropped", "the object slipped out of the fingers while "
+                                            "carrying")
         self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
         frame = self._render("head")
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
@@ -734,14 +786,19 @@ class Executor:
                     reason=plan.reason if isinstance(plan, PlanningFailure) else "")
         if isinstance(plan, PlanningFailure):
             raise SubTaskFailure(plan.kind, f"place: {plan.reason}")
-        preplace, lower, retreat, stow = plan.segments
+        preplace, lower, retreat, *stow = plan.segments
         self._run_segment(preplace)
         self._run_segment(lower)
         if self.station.attachment is not None and self.station.attachment.attached:
             release(self.plant, self._plant_context(), self.station.attachment)
         self._gripper(opening, 0.5)
         self._run_segment(retreat)
-        self._run_segment(stow)
+        if stow:
+            self._run_segment(stow[0])
+        else:  # the stow posture collides here: back the base off, then stow
+            self._back_off(0.3)
+            self._event("stow_after_backing_off", object=name)
+            self._recover()
         self._advance(0.5)
 
     def _carry_planner(self, pick: ArmPlan, pose: np.ndarray, radius: float) -> CarryPlanner:
@@ -792,6 +849,13 @@ class Executor:
         self._event("place_check", object=name, xyz=[round(float(v), 3) for v in body_xyz],
                     inside=inside, resting=resting)
         return inside and resting
+
+
+def _spare_first(candidates: list[Candidate]) -> list[Candidate]:
+    """The candidates, best first, those no later sub-task needs ahead of the others; empty
+    when every one is needed later (or there are none)."""
+    spare = [c for c in candidates if not c.needed_later]
+    return spare + [c for c in candidates if c.needed_later] if spare else []
 
 
 def _nearest(candidates: list[Candidate], xyz: np.ndarray, name: str) -> Candidate | None:

@@ -219,7 +219,8 @@ def plan_place(scene: PlanningScene, q_start: np.ndarray, width: float, opening:
                limits, rng: np.random.Generator, config: MotionConfig = MotionConfig(),
                max_poses: int = 4) -> ArmPlan | PlanningFailure:
     """Pre-place, lower, (open), retreat and stow from the carry posture at the goal, for
-    the first place pose (lift height x yaw about the vertical) that works end to end."""
+    the first place pose (lift height x yaw about the vertical) that works end to end; the
+    stow segment is left out where the stow posture collides from this base pose."""
     reasons = []
     for height in (config.lift_height, 0.5 * config.lift_height):
         for yaw_deg in config.place_yaws_deg:
@@ -280,17 +281,20 @@ def _place_with(scene: PlanningScene, q_start: np.ndarray, width: float, opening
         stow_mode = "touch_target"
         set_mode(scene, stow_mode)
         stow = rrt_connect(scene, retreat[-1], scene.full_q(q_stow, opening), config, rng)
-    if isinstance(stow, PlanningFailure):
-        return PlanningFailure(stow.kind, f"stow: {stow.reason}")
     segments = [ArmSegment("preplace", to_pre, width, "holding"),
                 ArmSegment("lower", lower, width, "holding"),
-                ArmSegment("retreat", retreat, opening, "touch_target"),
-                ArmSegment("stow", stow, opening, stow_mode)]
+                ArmSegment("retreat", retreat, opening, "touch_target")]
+    if not isinstance(stow, PlanningFailure):
+        segments.append(ArmSegment("stow", stow, opening, stow_mode))
     for segment in segments:
         timed = _timed(scene, segment, held, limits, config)
         if isinstance(timed, PlanningFailure):
             return timed
-    return ArmPlan(segments, held=held, q_end=np.asarray(q_stow, float))
+    # No stow from here (the stowed arm would stand in the goal furniture or what is on
+    # it, with the base this close): the plan ends raised after the retreat; the caller
+    # backs the base off and stows there.
+    q_end = q_stow if len(segments) == 4 else scene.arm_q(retreat[-1])
+    return ArmPlan(segments, held=held, q_end=np.asarray(q_end, float))
 
 
 def plan_stow(scene: PlanningScene, q_start: np.ndarray, width: float, q_stow: np.ndarray,

@@ -16,7 +16,7 @@ from pydrake.geometry import Box, SceneGraph
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
-from pydrake.multibody.tree import ModelInstanceIndex, SpatialInertia
+from pydrake.multibody.tree import ModelInstanceIndex, QuaternionFloatingJoint, SpatialInertia
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.sensors import CameraConfig
 from pydrake.trajectories import PiecewisePolynomial
@@ -46,6 +46,8 @@ from systems.scenario import JointKnot, RoomConfig, Scenario
 
 ROOM_LABEL_KIND = "room"
 FLOOR_COLOR = (0.55, 0.55, 0.52, 1.0)
+# Angular damping of a free object's joint per unit of its largest principal moment (1/s).
+SPIN_DAMPING_RATE = 2.0
 WALL_COLOR = (0.86, 0.85, 0.80, 1.0)
 FURNITURE_FRICTION = CoulombFriction(0.6, 0.5)
 
@@ -155,6 +157,25 @@ def add_object_model(plant: MultibodyPlant, parser: Parser, spec: ObjectSpec, na
     (instance,) = parser.AddModels(str(path))
     plant.RenameModelInstance(instance, name)
     return instance, plant.GetBodyByName("body", instance)
+
+
+def add_free_joint(plant: MultibodyPlant, body, X_WO: RigidTransform):
+    """The object's six-dof joint to the world, with angular damping ``SPIN_DAMPING_RATE``
+    times its largest principal moment of inertia (N m s).
+
+    The discrete solver integrates a free body's gyroscopic term explicitly and gains energy
+    each 10 ms step once the body spins at tens of rad/s: a pen dropped onto a desk bounces
+    off at ~60 rad/s and, in free flight, spins up until the state is no longer finite.
+    The solver treats joint damping implicitly, so this drag (a 1/s decay of a tumble,
+    faster about a long thin object's own axis) takes the energy out again; a held or
+    resting object turns too slowly to feel it."""
+    M = body.default_spatial_inertia()
+    moments = M.Shift(M.get_com()).CalcRotationalInertia().CalcPrincipalMomentsOfInertia()
+    joint = plant.AddJoint(QuaternionFloatingJoint(
+        f"{body.name()}_free", plant.world_frame(), body.body_frame(),
+        angular_damping=SPIN_DAMPING_RATE * float(np.max(moments))))
+    joint.SetDefaultPose(X_WO)
+    return joint
 
 
 def user_model_instance(plant: MultibodyPlant, parser: Parser, path: str, name: str):
@@ -271,7 +292,7 @@ def build_station(scenario: Scenario, layout: Layout, *, frame_sink: FrameSink |
                               [placed.xyz[0], placed.xyz[1], placed.xyz[2] + 1e-3])
         if isinstance(spec, ModelFileSpec):  # the file's body frame is not at its bottom
             X_WO = X_WO @ RigidTransform(list(spec.body_offset))
-        plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
+        add_free_joint(plant, body, X_WO)
         object_instances[placed.name] = instance
         labels[int(body.index())] = LabelInfo("object", placed.name, placed.category,
                                               placed.variant)

@@ -18,7 +18,7 @@ from planning.obstacles import ObstacleBox
 from systems import ScenarioError, load_scenario
 from systems.commands import RobotCommandSource, hold, ramp
 from systems.episode import run_episode
-from systems.executor import Candidate, _nearest
+from systems.executor import Candidate, _nearest, _spare_first
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
 from systems.manipulation import pad_overlap, rank_for_holding
@@ -154,6 +154,19 @@ def test_the_nearest_candidate_is_the_target_within_the_match_radius():
     found = _nearest([candidate(0.5), candidate(0.05)], np.array([0.0, 0.0, 0.8]), "")
     assert found.name == "o0.05"
     assert _nearest([candidate(0.5)], np.array([0.0, 0.0, 0.8]), "") is None
+
+
+def test_objects_a_later_sub_task_needs_come_last_or_not_at_all():
+    from perception.affordance import Detection
+
+    def candidate(name: str, *later: str) -> Candidate:
+        return Candidate(Detection((0, 0, 1, 1), np.zeros((4, 4), bool), 0.9), np.zeros(3),
+                         np.zeros((0, 3)), name, "mug", tuple(later))
+    mug = candidate("mug", "drink coffee with something")
+    pencil_cup, box = candidate("pencil_cup"), candidate("box")
+    assert _spare_first([mug, pencil_cup, box]) == [pencil_cup, box, mug]
+    assert _spare_first([mug]) == []  # look around for another before taking it
+    assert _spare_first([]) == []
 
 
 # ----------------------------------------------------------------------------- bad input
