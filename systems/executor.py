@@ -151,6 +151,7 @@ class Executor:
         self.rng = np.random.default_rng(scenario.random_seed)
         self.placed: list[tuple[str, np.ndarray]] = []  # (object name, world xy)
         self._later: list[str] = []  # the tasks of the sub-tasks still to come
+        self._closed_opening = 0.0  # finger opening once closed on the object held
         self.frames = 0
         self.outcome = GoalOutcome(scenario.task.goal, getattr(backend, "name", "backend"),
                                    self.config.grasp_mode)
@@ -186,14 +187,16 @@ class Executor:
     def arm_q(self) -> np.ndarray:
         return np.array(self.plant.GetPositions(self._plant_context(), self.station.robot.arm)[:7])
 
-    def _fingers_hold(self, width: float) -> bool:
-        """Proprioception, as a real gripper knows it: the fingers stand apart by at least
-        half way from their closed command to the grasp's contact width (an object between
-        them); with nothing there they close to the command."""
-        opening = float(np.sum(self.plant.GetPositions(self._plant_context(),
-                                                       self.station.robot.arm)[7:9]))
-        closed = max(0.0, width - 2 * SQUEEZE)
-        return opening >= closed + 0.5 * (width - closed)
+    def _finger_opening(self) -> float:
+        return float(np.sum(self.plant.GetPositions(self._plant_context(),
+                                                    self.station.robot.arm)[7:9]))
+
+    def _fingers_hold(self) -> bool:
+        """Proprioception, as a real gripper's encoders tell it: the fingers still stand
+        about as far apart as when they closed on the object (with nothing between them
+        they close on to their command, 2 x SQUEEZE further, or to zero)."""
+        held = self._closed_opening
+        return self._finger_opening() >= held - min(0.008, 0.5 * held)
 
     def object_pose(self, name: str) -> RigidTransform:
         return self.station.object_body(name).EvalPoseInWorld(self._plant_context())
@@ -702,6 +705,7 @@ class Executor:
         # unequal forces that re-centre it; two saturated fingers would let it drift.
         self._gripper(max(0.0, pick.grasp.width - 2 * SQUEEZE), GRIPPER_CLOSE_S)
         self._advance(0.2)
+        self._closed_opening = self._finger_opening()
         attachment = self.station.attachment
         if attachment is not None:
             tcp = self._tcp_position()
@@ -759,9 +763,11 @@ class Executor:
             break
         else:
             raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
-        if not self._fingers_hold(width):
+        if not self._fingers_hold():
             raise SubTaskFailure("dropped", "the object slipped out of the fingers while "
-                                            "carrying")
+                                            f"carrying (the fingers closed from "
+                                            f"{self._closed_opening:.3f} to "
+                                            f"{self._finger_opening():.3f} m)")
         self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
         frame = self._render("head")
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
