@@ -290,7 +290,8 @@ class Executor:
 
     def _get_clear(self, planner: BasePlanner) -> np.ndarray:
         """Step straight away from furniture until ``planner``'s footprint is free here (after
-        a place, the stowed arm's part of the footprint can overlap the furniture)."""
+        a place, the stowed arm's part of the footprint can overlap the furniture); the free
+        pose stepped to, to plan from."""
         pose = self.base_pose()
         c, s = math.cos(pose[2]), math.sin(pose[2])
         base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
@@ -302,7 +303,9 @@ class Executor:
                         and base_only.segment_free(pose, candidate)):
                     self._event("get_clear", to=[round(float(x), 3) for x in candidate])
                     self._straight_base(candidate)
-                    return self.base_pose()
+                    # the free pose it was sent to: where the base stopped, a few mm off,
+                    # may still touch the obstacle on the planner's grid
+                    return candidate
         raise SubTaskFailure("no_base_path", "boxed in: no free pose within 0.8 m")
 
     def _back_off(self, distance: float) -> None:
