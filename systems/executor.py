@@ -100,6 +100,7 @@ CARRY_RATE_SCALE = 0.4  # base velocity and acceleration limits while carrying
 LINK_RADIUS = 0.07  # m around each arm body's origin, for the carrying footprint
 SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
+EMPTY_GRIP_MARGIN = 0.003  # m: fingers this near their closed command hold nothing
 
 
 @dataclass
@@ -192,11 +193,11 @@ class Executor:
                                                     self.station.robot.arm)[7:9]))
 
     def _fingers_hold(self) -> bool:
-        """Proprioception, as a real gripper's encoders tell it: the fingers still stand
-        about as far apart as when they closed on the object (with nothing between them
-        they close on to their command, 2 x SQUEEZE further, or to zero)."""
-        held = self._closed_opening
-        return self._finger_opening() >= held - min(0.008, 0.5 * held)
+        """Proprioception, as a real gripper's encoders tell it: with nothing between them
+        the fingers close on to their command (the contact width less 2 x SQUEEZE, or
+        zero); an object held, even one that slipped to a narrower part, keeps them apart."""
+        commanded = float(self.station.commands.commanded(self._command_context(), "gripper")[0])
+        return self._finger_opening() >= commanded + EMPTY_GRIP_MARGIN
 
     def object_pose(self, name: str) -> RigidTransform:
         return self.station.object_body(name).EvalPoseInWorld(self._plant_context())
@@ -770,7 +771,7 @@ class Executor:
             raise SubTaskFailure("dropped", "the object slipped out of the fingers while "
                                             f"carrying (the fingers closed from "
                                             f"{self._closed_opening:.3f} to "
-                                            f"{self._finger_opening():.3f} m)")
+                                            f"{self._finger_opening():.3f} m, their command)")
         self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
         frame = self._render("head")
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
