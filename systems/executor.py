@@ -429,8 +429,9 @@ class Executor:
         and takes the best of them when there is none (a mug serves "hold pens" too, and
         taken for it, leaves "drink coffee" nothing)."""
         _, candidates = self._perceive(task, exclude)
-        if _spare_first(candidates):
-            return _spare_first(candidates)
+        ordered = _spare_first(candidates)
+        if ordered:
+            return ordered
         fallback = candidates
         self._set_head(math.radians(LOOK_TILT_DEG))
         step = math.radians(self.config.look_around_step_deg)
@@ -444,8 +445,9 @@ class Executor:
                 continue
             _, candidates = self._perceive(task, exclude)
             self._event("look_around", view=view, turned=True, found=len(candidates))
-            if _spare_first(candidates):
-                return _spare_first(candidates)
+            ordered = _spare_first(candidates)
+            if ordered:
+                return ordered
             fallback = fallback or candidates
         if np.linalg.norm(self.base_pose()[:2] - self.home[:2]) > 0.5 and not returning:
             try:  # nothing near here: look around again from where the robot started
