@@ -43,7 +43,8 @@ from perception.pointcloud import depth_to_cloud
 from planning.arm_motion import ArmSegment
 from planning.decomposition import SubTask
 from planning.failures import PlanningFailure
-from planning.grasp import GraspConfig, UnreachableGrasps, alternative_standoffs, plan_grasps
+from planning.grasp import (Grasp, GraspConfig, UnreachableGrasps, alternative_standoffs,
+                            plan_grasps)
 from planning.navigation import (
     ARM_MOUNT_XY,
     HEAD_CAMERA_XY,
@@ -95,11 +96,18 @@ MAX_REACH = 0.62  # m, arm mount to target beyond which the base moves closer to
 MATCH_RADIUS = 0.2  # m: a detection this near the target's last position is the target
 SETTLE_S = 0.2
 GRIPPER_CLOSE_S = 0.8
-GOAL_CLEARANCE = 0.06  # m: the carried object's bottom above the goal top at least
 CARRY_RATE_SCALE = 0.4  # base velocity and acceleration limits while carrying
 LINK_RADIUS = 0.07  # m around each arm body's origin, for the carrying footprint
+WRIST_BESIDE = 0.06  # m: arm bodies reaching this far below the carried object's bottom ride with it
+HIGH_GRID_MARGIN = 0.02  # m below the lowest raised part: furniture above it blocks the raised footprint
+# The carried object's bottom above the goal top at least. The wrist beside it may hang
+# WRIST_BESIDE lower, and the raised footprint must pass over the goal top to place, so the
+# lift clears both margins and 2 cm more: with 6 cm (the bottom alone), a phone lifted from a
+# side table had the desk in its raised footprint's grid and no place pose on the empty desk.
+GOAL_CLEARANCE = WRIST_BESIDE + HIGH_GRID_MARGIN + 0.02
 SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
+TRIED_GRASP_DISTANCE = 0.02  # m: a grasp this near one that slipped counts as the same
 EMPTY_GRIP_MARGIN = 0.003  # m: fingers this near their closed command hold nothing
 
 
@@ -590,6 +598,7 @@ class Executor:
             self._drive(pose, why="viewpoint")
             self._set_head(self._look_tilt(target_xyz))
         visited = [self.base_pose()]  # base poses grasps were planned from
+        failed: list[tuple[np.ndarray, np.ndarray]] = []  # grasps that did not hold
         moves = grasp_try = 0
         while True:
             with self._phase("perceive"):
@@ -628,7 +637,16 @@ class Executor:
                     moves += 1
                     continue
                 raise SubTaskFailure("no_grasp", grasps.reason)
-            ranked = rank_for_holding(grasps.grasps, target.object_points)
+            ranked = [g for g in rank_for_holding(grasps.grasps, target.object_points)
+                      if not _tried_before(g, target_xyz, failed)]
+            if not ranked:  # only grasps that already slipped: another base pose, or stop
+                self._event("grasp_plan_exhausted", object=choice.name, failed=len(failed))
+                if moves < self.config.max_standoffs and self._move_for_grasp(
+                        target_xyz, PlanningFailure("no_grasp", "every grasp was tried"), visited):
+                    moves += 1
+                    continue
+                raise SubTaskFailure("grasp", "the object was not lifted and held "
+                                              f"({len(failed)} grasps tried)")
             with self._phase("motion_planning"):
                 clear = self.goal_top.top + GOAL_CLEARANCE - target.support.top
                 pick = plan_pick(scene, self.arm_q(), ranked, target,
@@ -650,6 +668,7 @@ class Executor:
             if lifted:
                 break
             grasp_try += 1
+            failed.append((pick.grasp.pose.translation() - target_xyz, pick.grasp.approach))
             self._event("grasp_failed", object=choice.name, attempt=grasp_try)
             self._recover()
             if grasp_try == self.config.max_grasps:
@@ -825,7 +844,7 @@ class Executor:
             p = self.plant.get_body(index).EvalPoseInWorld(self._plant_context()).translation()
             d = p[:2] - pose[:2]
             local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
-            if p[2] - LINK_RADIUS > bottom - 0.06:  # the wrist beside the object: raised
+            if p[2] - LINK_RADIUS > bottom - WRIST_BESIDE:  # the wrist beside the object: raised
                 high.append(local)
                 lowest = min(lowest, p[2] - LINK_RADIUS)
             else:
@@ -844,7 +863,7 @@ class Executor:
                            float(high[:, 1].min()) - LINK_RADIUS,
                            float(high[:, 1].max()) + LINK_RADIUS)
         high_grid = occupancy_from_geometry(self.known, self.scenario.room,
-                                            min_height=lowest - 0.02)
+                                            min_height=lowest - HIGH_GRID_MARGIN)
         self._event("carry_footprint", base=[round(v, 2) for v in (base.x_min, base.x_max,
                                                                    base.y_min, base.y_max)],
                     raised=[round(v, 2) for v in (raised.x_min, raised.x_max, raised.y_min,
@@ -861,6 +880,17 @@ class Executor:
         self._event("place_check", object=name, xyz=[round(float(v), 3) for v in body_xyz],
                     inside=inside, resting=resting)
         return inside and resting
+
+
+def _tried_before(grasp: Grasp, target_xyz: np.ndarray,
+                  failed: list[tuple[np.ndarray, np.ndarray]]) -> bool:
+    """Whether ``grasp`` is one that already failed to hold the object: its tool point
+    (relative to the object's centroid) within TRIED_GRASP_DISTANCE of a failed one's, and
+    its approach within about 25 degrees. Planning again from the same view returns the
+    same best grasp, so without this the retry repeats the slip."""
+    offset = grasp.pose.translation() - target_xyz
+    return any(np.linalg.norm(offset - where) < TRIED_GRASP_DISTANCE
+               and float(grasp.approach @ approach) > 0.9 for where, approach in failed)
 
 
 def _spare_first(candidates: list[Candidate]) -> list[Candidate]:

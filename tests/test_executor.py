@@ -18,7 +18,7 @@ from planning.obstacles import ObstacleBox
 from systems import ScenarioError, load_scenario
 from systems.commands import RobotCommandSource, hold, ramp
 from systems.episode import run_episode
-from systems.executor import Candidate, _nearest, _spare_first
+from systems.executor import Candidate, _nearest, _spare_first, _tried_before
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
 from systems.manipulation import pad_overlap, rank_for_holding
@@ -128,6 +128,27 @@ def test_on_a_flat_object_the_deepest_of_the_shallow_grasps_comes_first():
     high, middle, low = (_grasp_from_above(z, 0.02) for z in (0.0245, 0.022, 0.0205))
     assert pad_overlap(high, points) < pad_overlap(middle, points) < pad_overlap(low, points)
     assert rank_for_holding([high, middle, low], points) == [low, middle, high]
+
+
+def test_a_grasp_that_slipped_is_not_tried_again_but_its_neighbours_are():
+    """Planning again from the same view returns the same best grasp: the retry skips it
+    (same tool point relative to the object, same approach) and takes the next."""
+    target = np.array([1.0, 2.0, 0.8])
+    slipped = _grasp_from_above(0.9, 0.006)  # a rim grasp 10 cm above the object's centroid
+    slipped.pose.set_translation(target + [0.03, 0.0, 0.1])
+    failed = [(slipped.pose.translation() - target, slipped.approach)]
+    assert _tried_before(slipped, target, failed)
+    moved = target + [0.005, -0.004, 0.0]  # the object nudged by the failed attempt
+    again = _grasp_from_above(0.0, 0.006)
+    again.pose.set_translation(moved + [0.03, 0.0, 0.1])
+    assert _tried_before(again, moved, failed)
+    across = _grasp_from_above(0.0, 0.07)  # the body, from above its centre
+    across.pose.set_translation(target + [0.0, 0.0, 0.05])
+    assert not _tried_before(across, target, failed)
+    side = Grasp(RigidTransform(RotationMatrix.MakeYRotation(math.pi / 2), slipped.pose.translation()),
+                 0.006, 0.026, 1.0, np.zeros((2, 3)), 1.0)  # same point, from the side
+    assert not _tried_before(side, target, failed)
+    assert not _tried_before(slipped, target, [])
 
 
 def test_goal_region_and_support_lookup():
