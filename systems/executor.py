@@ -476,7 +476,7 @@ class Executor:
         robot = np.isin(frame.label, self._robot_labels)  # the robot's self-filter
         scene_depth = np.where(mask | robot, np.inf, frame.depth)
         scene = depth_to_cloud(scene_depth, intrinsics, stride=2).transformed(X_WC).points
-        support = surface_under(self.known, candidate.centroid - [0, 0, 0.0], below=0.4)
+        support = surface_under(self.known, candidate.centroid, below=0.4, floor=True)
         if support is None:
             raise SubTaskFailure("no_support", "the target stands on no known furniture top")
         view = DepthView(frame.depth, intrinsics.fx, intrinsics.fy, intrinsics.cx,

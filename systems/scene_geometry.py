@@ -95,12 +95,13 @@ def top_box(piece: FurniturePiece) -> ObstacleBox:
                        f"{piece.name}_top")
 
 
-def surface_under(boxes: list[ObstacleBox], xyz: np.ndarray, below: float = 0.25
-                  ) -> ObstacleBox | None:
-    """The highest box top within ``below`` under a point whose footprint holds it."""
+def surface_under(boxes: list[ObstacleBox], xyz: np.ndarray, below: float = 0.25,
+                  floor: bool = False) -> ObstacleBox | None:
+    """The highest box top within ``below`` under a point whose footprint holds it; the
+    floor counts only with ``floor`` (an object that fell off a table is picked up there)."""
     best = None
     for box in boxes:
-        if box.name in ("floor",):
+        if box.name == "floor" and not floor:
             continue
         if not box.contains_xy(np.asarray(xyz)[None, :2])[0]:
             continue

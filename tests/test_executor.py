@@ -163,6 +163,11 @@ def test_goal_region_and_support_lookup():
     table = ObstacleBox((0.0, 0.0, 0.735), (1.0, 1.0, 0.03), 0.0, "table_top")
     assert surface_under([table], np.array([0.1, 0.1, 0.8])) is table
     assert surface_under([table], np.array([0.1, 0.1, 1.5])) is None
+    floor = ObstacleBox((0.0, 0.0, -0.25), (8.0, 8.0, 0.5), 0.0, "floor")
+    fallen = np.array([1.0, 0.0, 0.03])  # beside the table, on the floor
+    assert surface_under([floor, table], fallen) is None
+    assert surface_under([floor, table], fallen, floor=True) is floor
+    assert surface_under([floor, table], np.array([0.1, 0.1, 0.8]), floor=True) is table
 
 
 def test_the_nearest_candidate_is_the_target_within_the_match_radius():
