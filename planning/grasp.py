@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -62,12 +62,6 @@ class GraspConfig:
     thin_width: float = 0.02  # m: runs thinner than this are judged by shape, not normals
     facing_cos: float = 0.9  # contact band normals this close to the approach: a face edge
     along_face_sin: float = 0.25  # ... and this square to the closing axis
-    # Flat things lying down (a phone, 8-16 mm with bevelled edges): the normal neighbourhood
-    # spans top, bevel and side, so the band normals tilt 30-45 degrees; below this height
-    # above the support the face-edge test takes them (the outline still has to be straight).
-    flat_height: float = 0.025  # m
-    flat_facing_cos: float = 0.7
-    flat_along_face_sin: float = 0.6
     pad_width: float = 0.02  # m, the pads' extent across the closing axis
     contact_band: float = 0.004  # m: points this close to an extreme are contacts
     min_contact_points: int = 2
@@ -211,11 +205,8 @@ def plan_grasps(
                  if np.linalg.norm(np.asarray(box.center) - centroid) <= reach
                  + float(np.linalg.norm(box.half))]
     support = float(np.min(points[:, 2])) if support_z is None else float(support_z)
-    height = float(points[:, 2].max() - support)
-    hidden = float(np.clip(0.5 * height, 0.0, config.hidden_max))
-    edges = config if height >= config.flat_height else replace(
-        config, facing_cos=config.flat_facing_cos, along_face_sin=config.flat_along_face_sin)
-    candidates = _geometric_candidates(points, normals, centroid, approaches, edges, gripper,
+    hidden = float(np.clip(0.5 * (points[:, 2].max() - support), 0.0, config.hidden_max))
+    candidates = _geometric_candidates(points, normals, centroid, approaches, config, gripper,
                                        rng, towards, furniture, view, hidden)
     counts = {"object_points": int(len(points)), "geometric": len(candidates)}
     t_geometry = time.perf_counter()

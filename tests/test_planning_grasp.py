@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 
 from perception.objects import generate_object
 from planning.failures import PlanningFailure
-from planning.grasp import GraspConfig, GraspPlan, gripper_boxes_world, plan_grasps
+from planning.grasp import GraspPlan, gripper_boxes_world, plan_grasps
 from planning.obstacles import ObstacleBox, boxes_overlap, points_in_box
 from planning.robot_model import RobotPlacement
 from planning.scene import PlanningScene
@@ -116,22 +116,3 @@ def test_too_wide_and_empty_objects_fail_typed() -> None:
     assert isinstance(unreachable, PlanningFailure) and unreachable.kind == "no_grasp"
     assert "reachable" in unreachable.reason
 
-
-@pytest.mark.parametrize("variant, seed", [(0, 1), (5, 1)])
-def test_a_phone_lying_flat_is_grasped_across_its_width_from_above(variant: int, seed: int) -> None:
-    """Its long sides run along the line of sight: seen edge-on, with bevelled edges whose
-    normals tilt 30-45 degrees. The face-edge test for flat objects still finds the grasp
-    across the width (before it, none was found for these two)."""
-    mesh = posed_mesh("phone", variant, yaw=0.0, seed=seed)
-    cloud = view_cloud(mesh, VIEWPOINT)
-    plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP)
-    assert isinstance(plan, GraspPlan), plan
-    grasp = plan.grasps[0]
-    width = mesh.extents[1]  # yaw 0: the width lies along y
-    assert grasp.approach[2] < -0.8  # from above
-    assert abs(grasp.closing_axis[1]) > 0.95
-    assert abs(grasp.width - width) < 0.01
-    assert grasp.opening <= 0.11
-    flat = GraspConfig(flat_height=0.0)  # the face-edge test as for any other object
-    assert isinstance(plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE],
-                                  support_z=TABLE_TOP, config=flat), PlanningFailure)
