@@ -34,7 +34,7 @@ from perception.datasets.simaff import (
     task_slug,
     write_record,
 )
-from perception.knowledge import load_knowledge_base
+from perception.knowledge import load_knowledge_base, noun_phrase
 from systems.dataset_generation import DatasetConfig, load_dataset_config, write_metadata
 from tests.conftest import REPO
 
@@ -307,6 +307,37 @@ def test_cli_evaluates_a_checkpoint(dataset: Path, random_checkpoint: Path, tmp_
                                       "--json", str(out)])
     assert result.exit_code == 2 and "broken" in result.output
     assert len(result.output.strip().splitlines()) == 1
+
+
+def test_noun_prompts_name_the_category_of_each_images_positives(dataset: Path,
+                                                                 random_checkpoint: Path) -> None:
+    """``prompt="noun"``: the teacher's view, each task with its positives' category named
+    ("drink water with a mug"), without the memory bank; the oracle takes no prompts."""
+    from perception.affordx import AffordX
+
+    eval_set = load_eval_set(dataset, limit=6)
+    model = AffordX.from_checkpoint(random_checkpoint)
+    seen = []
+    original = model.predict_batch
+
+    def spy(images, tasks, prompts=None):
+        seen.extend(zip(tasks, prompts))
+        return original(images, tasks, prompts)
+
+    model.predict_batch = spy
+    report, _ = evaluate(eval_set, model, prompt="noun")
+    assert report["prompt"] == "noun" and len(seen) == 6
+    kb = eval_set.knowledge_base
+    for image, (task, prompt) in zip(eval_set.images, seen):
+        named = [a["category"] for a in image.annotations if a["preferred"]]
+        category = named[0] if named else kb.task(task).categories[0]
+        assert prompt.text == kb.noun_prompt(task, category)
+        assert "something" not in prompt.text
+        assert prompt.text[prompt.object_start:prompt.object_end] == noun_phrase(category)
+    with pytest.raises(EvaluationError, match="only the learned model"):
+        evaluate(eval_set, AnnotationOracle(kb), prompt="noun")
+    with pytest.raises(EvaluationError, match="--prompt"):
+        evaluate(eval_set, model, prompt="teacher")
 
 
 def test_cli_predict_writes_an_overlay(random_checkpoint: Path, tmp_path: Path) -> None:

@@ -43,6 +43,7 @@ from perception.knowledge.model import default_noun_template
 
 PROTOCOLS = ("auto", "coco", THREE_CANDIDATES)
 BACKENDS = ("affordx", "oracle")
+PROMPTS = ("pronoun", "noun")  # "something" (the student's), or the rank-1 category named
 PREFERRED_CATEGORY_ID = 1  # the single class of every task's evaluation
 # Which annotations count as positives, per protocol.
 POSITIVES: dict[str, Callable[[dict], bool]] = {
@@ -195,7 +196,23 @@ def _percent(value: float | None) -> float | None:
     return None if value is None else 100.0 * value
 
 
-def _predictions(eval_set: EvalSet, backend: AffordanceBackend, batch_size: int):
+def _noun_prompts(eval_set: EvalSet, chunk: list[EvalImage]) -> list:
+    """Each image's task with the category its positives are of named (the task's rank-1
+    category where the image has none): the teacher's prompt."""
+    from perception.affordx.text import noun_prompt  # loads torch: only for the learned model
+
+    kb, positive = eval_set.knowledge_base, POSITIVES[eval_set.protocol]
+    prompts = []
+    for image in chunk:
+        task = kb.task(image.task)
+        named = [a["category"] for a in image.annotations if positive(a)]
+        prompts.append(noun_prompt(task, named[0] if named else
+                                   task.categories[task.ranks.index(min(task.ranks))]))
+    return prompts
+
+
+def _predictions(eval_set: EvalSet, backend: AffordanceBackend, batch_size: int,
+                 prompt: str = "pronoun"):
     """(image, detections) in image order; batched where the backend has ``predict_batch``."""
     def load(image: EvalImage) -> np.ndarray:
         return np.array(Image.open(eval_set.root / "images" / image.file_name).convert("RGB"))
@@ -212,7 +229,9 @@ def _predictions(eval_set: EvalSet, backend: AffordanceBackend, batch_size: int)
     for start in range(0, len(eval_set.images), step):
         chunk = eval_set.images[start:start + step]
         rgbs = [load(image) for image in chunk]
-        if batched is not None:
+        if prompt == "noun":
+            outputs = batched(rgbs, [image.task for image in chunk], _noun_prompts(eval_set, chunk))
+        elif batched is not None:
             outputs = batched(rgbs, [image.task for image in chunk])
         else:
             outputs = [backend.predict(rgbs[0], chunk[0].task)]
@@ -221,19 +240,24 @@ def _predictions(eval_set: EvalSet, backend: AffordanceBackend, batch_size: int)
 
 def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callable[[int], None] | None = None,
              keep_results: bool = False, max_dets: int = MAX_DETECTIONS,
-             batch_size: int = 8) -> tuple[dict, list[dict]]:
+             batch_size: int = 8, prompt: str = "pronoun") -> tuple[dict, list[dict]]:
     """Run ``backend`` over ``eval_set``: (report, COCO results entries if ``keep_results``).
 
     Figures in the report are percentages; tasks without any positive have no AP and are
-    left out of the means.
+    left out of the means. ``prompt="noun"`` gives the learned model each task with its
+    rank-1 category named instead of "something" (how well a teacher grounds names).
     """
+    if prompt not in PROMPTS:
+        raise EvaluationError(f"--prompt: unknown prompt {prompt!r} (known: {', '.join(PROMPTS)})")
+    if prompt == "noun" and not callable(getattr(backend, "predict_batch", None)):
+        raise EvaluationError("--prompt noun: only the learned model takes noun prompts")
     positive = POSITIVES[eval_set.protocol]
     tallies: dict[str, _TaskTally] = {}
     results: list[dict] = []
     top1: list[tuple[str, bool, bool]] = []  # (task, hit, target category held out)
     held = set(eval_set.knowledge_base.held_out_categories)
     started = time.perf_counter()
-    for image, detections in _predictions(eval_set, backend, batch_size):
+    for image, detections in _predictions(eval_set, backend, batch_size, prompt):
         entries = result_entries(image, detections)
         iou = _score_image(image, entries, [d.mask for d in detections], positive,
                            tallies.setdefault(image.task, _TaskTally()), max_dets)
@@ -266,7 +290,7 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
             "map50_mask": _round(mean_defined(r["ap50_mask"] for r in chosen)),
         }
     report = {
-        "split": eval_set.split, "protocol": eval_set.protocol,
+        "split": eval_set.split, "protocol": eval_set.protocol, "prompt": prompt,
         "positives": "preferred" if eval_set.protocol == "coco" else "serving",
         "iou_threshold": IOU_THRESHOLD, "max_detections": max_dets, "units": "percent",
         "images": len(eval_set.images), "detections": sum(t.detections for t in tallies.values()),

@@ -25,7 +25,7 @@ from perception.affordx.boxes import cxcywh_to_xyxy
 from perception.affordx.checkpoint import CheckpointError, load_checkpoint, load_weights
 from perception.affordx.distill import MemoryBank
 from perception.affordx.model import AffordXNet, scores_from_logits
-from perception.affordx.text import pronoun_prompt, shared_prompt_encoder
+from perception.affordx.text import Prompt, pronoun_prompt, shared_prompt_encoder
 from perception.knowledge.model import normalize_task
 
 SCORE_FLOOR = 0.05
@@ -135,17 +135,24 @@ class AffordX:
     def predict(self, rgb: np.ndarray, task: str) -> list[Detection]:
         return self.predict_batch([rgb], [task])[0]
 
-    def predict_batch(self, images: list[np.ndarray], tasks: list[str]) -> list[list[Detection]]:
-        """Detections for each (image, task) pair, ranked, above a small score floor."""
-        if len(images) != len(tasks):
-            raise ValueError(f"predict_batch got {len(images)} images and {len(tasks)} tasks")
+    def predict_batch(self, images: list[np.ndarray], tasks: list[str],
+                      prompts: list[Prompt] | None = None) -> list[list[Detection]]:
+        """Detections for each (image, task) pair, ranked, above a small score floor.
+
+        ``prompts`` replaces the tasks' pronoun prompts (a teacher's noun prompts, to see how
+        well the network grounds a named category); the memory bank is then not used.
+        """
+        if len(images) != len(tasks) or (prompts is not None and len(prompts) != len(tasks)):
+            raise ValueError(f"predict_batch got {len(images)} images, {len(tasks)} tasks"
+                             + ("" if prompts is None else f" and {len(prompts)} prompts"))
         if not images:
             return []
         sizes = [img.shape[:2] for img in images]
         batch = np.stack([self._prepare(img) for img in images])
         features = image_features(self.backbone, batch, self.device)
-        text = self.text.batch([pronoun_prompt(t) for t in tasks], self.device)
-        banks = [self.bank_task(t) for t in tasks]
+        text = self.text.batch(prompts if prompts is not None else
+                               [pronoun_prompt(t) for t in tasks], self.device)
+        banks = [None] * len(tasks) if prompts is not None else [self.bank_task(t) for t in tasks]
 
         def select(feature: torch.Tensor):
             return self.bank.select([b or "" for b in banks], feature)
