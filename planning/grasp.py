@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -62,6 +62,17 @@ class GraspConfig:
     thin_width: float = 0.02  # m: runs thinner than this are judged by shape, not normals
     facing_cos: float = 0.9  # contact band normals this close to the approach: a face edge
     along_face_sin: float = 0.25  # ... and this square to the closing axis
+    # Flat things lying down (a phone, 8-16 mm with bevelled edges) seen edge-on: the normal
+    # neighbourhood spans top, bevel and side, so the band normals tilt 30-45 degrees and the
+    # face-edge test above rejects both long edges. Below ``flat_height``, when no candidate
+    # is found otherwise, one more seed depth puts the fingertips ``flat_tip_gap`` above the
+    # support, the pads over the whole side, and there (only there: shallower pads slip) the
+    # test takes such tilted bands. (Offered beside the others, these outscored deeper grasps
+    # of a phone and failed to lift it in the simulation.)
+    flat_height: float = 0.025  # m above the support
+    flat_tip_gap: float = 0.002  # m
+    flat_facing_cos: float = 0.7
+    flat_along_face_sin: float = 0.6
     pad_width: float = 0.02  # m, the pads' extent across the closing axis
     contact_band: float = 0.004  # m: points this close to an extreme are contacts
     min_contact_points: int = 2
@@ -206,8 +217,16 @@ def plan_grasps(
                  + float(np.linalg.norm(box.half))]
     support = float(np.min(points[:, 2])) if support_z is None else float(support_z)
     hidden = float(np.clip(0.5 * (points[:, 2].max() - support), 0.0, config.hidden_max))
+    height = float(points[:, 2].max() - support)
+    # the seed depth (tool z of the seed) that puts a top-face seed's fingertips just above the support
+    flat_depth = (gripper.fingertip_z - (height - config.flat_tip_gap)
+                  if height < config.flat_height else None)
     candidates = _geometric_candidates(points, normals, centroid, approaches, config, gripper,
                                        rng, towards, furniture, view, hidden)
+    if not candidates and flat_depth is not None:  # only then: where both exist the others hold better
+        candidates = _geometric_candidates(points, normals, centroid, approaches,
+                                           replace(config, seed_depths=()), gripper, rng,
+                                           towards, furniture, view, hidden, flat_depth)
     counts = {"object_points": int(len(points)), "geometric": len(candidates)}
     t_geometry = time.perf_counter()
     scene_points = _as_points(scene_cloud)
@@ -394,8 +413,9 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
                           gripper: GripperGeometry, rng: np.random.Generator,
                           towards: np.ndarray, furniture: Sequence[ObstacleBox],
                           viewpoint: np.ndarray | None = None,
-                          hidden: float = 0.0) -> list[Grasp]:
-    """Antipodal candidates clear of furniture, best score first, near-duplicates dropped."""
+                          hidden: float = 0.0, flat_depth: float | None = None) -> list[Grasp]:
+    """Antipodal candidates clear of furniture, best score first, near-duplicates dropped.
+    ``flat_depth``: the extra seed depth of a flat object (``GraspConfig.flat_height``)."""
     seeds = rng.choice(len(points), size=min(config.num_seeds, len(points)), replace=False)
     n = normals[seeds]  # (S, 3)
     y = n[:, None, :] - np.einsum("sk,ak->sa", n, approaches)[:, :, None] * approaches[None]
@@ -430,10 +450,14 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     max_width = gripper.max_opening - 2 * config.min_clearance
     cos_cone = math.cos(math.radians(config.friction_cone_deg))
     rows: list[tuple] = []
-    for s in config.seed_depths:
+    depths = [(s, config) for s in config.seed_depths]
+    if flat_depth is not None:
+        depths.append((flat_depth, replace(config, facing_cos=config.flat_facing_cos,
+                                           along_face_sin=config.flat_along_face_sin)))
+    for s, edges in depths:
         z0, z1 = gripper.pad_z_range[0] - s, gripper.pad_z_range[1] - s
         slab = across & (local[2] >= z0) & (local[2] <= z1)
-        c = _contact_runs(slab, local, normal_y, normal_a, config)
+        c = _contact_runs(slab, local, normal_y, normal_a, edges)
         # Only thin runs the normals reject need the shape test (it is the costly part).
         doubtful = np.flatnonzero((c["width"] < config.thin_width) & (c["measured"] < cos_cone))
         if len(doubtful):

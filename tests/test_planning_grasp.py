@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 
 from perception.objects import generate_object
 from planning.failures import PlanningFailure
-from planning.grasp import GraspPlan, gripper_boxes_world, plan_grasps
+from planning.grasp import GraspConfig, GraspPlan, gripper_boxes_world, plan_grasps
 from planning.obstacles import ObstacleBox, boxes_overlap, points_in_box
 from planning.robot_model import RobotPlacement
 from planning.scene import PlanningScene
@@ -116,3 +116,24 @@ def test_too_wide_and_empty_objects_fail_typed() -> None:
     assert isinstance(unreachable, PlanningFailure) and unreachable.kind == "no_grasp"
     assert "reachable" in unreachable.reason
 
+
+
+@pytest.mark.parametrize("variant, seed", [(0, 1), (5, 1)])
+def test_a_phone_seen_edge_on_is_grasped_across_its_width_with_the_pads_down_its_sides(
+        variant: int, seed: int) -> None:
+    """Its long sides run along the line of sight and its bevelled edges tilt the normals,
+    so the ordinary face-edge test finds nothing; the flat-object fallback grasps across the
+    width from above with the fingertips just above the table."""
+    mesh = posed_mesh("phone", variant, yaw=0.0, seed=seed)
+    cloud = view_cloud(mesh, VIEWPOINT)
+    plain = GraspConfig(flat_height=0.0)
+    assert isinstance(plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE],
+                                  support_z=TABLE_TOP, config=plain), PlanningFailure)
+    plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP)
+    assert isinstance(plan, GraspPlan), plan
+    for grasp in plan.grasps:
+        assert grasp.approach[2] < -0.95  # from above
+        assert abs(grasp.closing_axis[1]) > 0.95  # yaw 0: across the width, along y
+        assert abs(grasp.width - mesh.extents[1]) < 0.01
+        fingertips = grasp.pose.translation()[2] - 0.02  # GRIPPER.fingertip_z along the approach
+        assert TABLE_TOP + 0.001 <= fingertips <= TABLE_TOP + 0.004
