@@ -28,7 +28,7 @@ def evaluate(
     limit: int = typer.Option(None, "--limit", help="Only the first N images of the split (by image id)."),
     backend: str = typer.Option("affordx", "--backend", help=f"One of {', '.join(BACKENDS)}; oracle = the annotations (upper bound)."),
     protocol: str = typer.Option("auto", "--protocol", help=f"One of {', '.join(PROTOCOLS)}; auto = three_candidates for a three-candidate dataset."),
-    prompt: str = typer.Option("pronoun", "--prompt", help="pronoun (the task as written) or noun (its rank-1 category named, as a teacher is trained)."),
+    prompt: str = typer.Option("pronoun", "--prompt", help="pronoun (the task as written) or noun (the category of the image's positives named, as a teacher is trained)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or table."),
 ) -> None:
     """Run a backend on every image of a split with the image's task and score it per task.

@@ -216,8 +216,8 @@ def plan_grasps(
                  if np.linalg.norm(np.asarray(box.center) - centroid) <= reach
                  + float(np.linalg.norm(box.half))]
     support = float(np.min(points[:, 2])) if support_z is None else float(support_z)
-    hidden = float(np.clip(0.5 * (points[:, 2].max() - support), 0.0, config.hidden_max))
     height = float(points[:, 2].max() - support)
+    hidden = float(np.clip(0.5 * height, 0.0, config.hidden_max))
     # the seed depth (tool z of the seed) that puts a top-face seed's fingertips just above the support
     flat_depth = (gripper.fingertip_z - (height - config.flat_tip_gap)
                   if height < config.flat_height else None)

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from PIL import Image
@@ -41,9 +41,12 @@ from perception.datasets.simaff import mask_to_rle, rle_to_mask
 from perception.knowledge import SPLIT_SELECTORS, KnowledgeBase, Task
 from perception.knowledge.model import default_noun_template
 
+if TYPE_CHECKING:
+    from perception.affordx.text import Prompt
+
 PROTOCOLS = ("auto", "coco", THREE_CANDIDATES)
 BACKENDS = ("affordx", "oracle")
-PROMPTS = ("pronoun", "noun")  # "something" (the student's), or the rank-1 category named
+PROMPTS = ("pronoun", "noun")  # "something" (the student's), or the positives' category named
 PREFERRED_CATEGORY_ID = 1  # the single class of every task's evaluation
 # Which annotations count as positives, per protocol.
 POSITIVES: dict[str, Callable[[dict], bool]] = {
@@ -196,7 +199,7 @@ def _percent(value: float | None) -> float | None:
     return None if value is None else 100.0 * value
 
 
-def _noun_prompts(eval_set: EvalSet, chunk: list[EvalImage]) -> list:
+def _noun_prompts(eval_set: EvalSet, chunk: list[EvalImage]) -> list[Prompt]:
     """Each image's task with the category its positives are of named (the task's rank-1
     category where the image has none): the teacher's prompt."""
     from perception.affordx.text import noun_prompt  # loads torch: only for the learned model
@@ -244,8 +247,9 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
     """Run ``backend`` over ``eval_set``: (report, COCO results entries if ``keep_results``).
 
     Figures in the report are percentages; tasks without any positive have no AP and are
-    left out of the means. ``prompt="noun"`` gives the learned model each task with its
-    rank-1 category named instead of "something" (how well a teacher grounds names).
+    left out of the means. ``prompt="noun"`` gives the learned model each task with the
+    category of the image's positives named instead of "something" (how well a teacher
+    grounds names; see ``_noun_prompts``).
     """
     if prompt not in PROMPTS:
         raise EvaluationError(f"--prompt: unknown prompt {prompt!r} (known: {', '.join(PROMPTS)})")
