@@ -284,7 +284,8 @@ def _place_with(scene: PlanningScene, q_start: np.ndarray, width: float, opening
     segments = [ArmSegment("preplace", to_pre, width, "holding"),
                 ArmSegment("lower", lower, width, "holding"),
                 ArmSegment("retreat", retreat, opening, "touch_target")]
-    if not isinstance(stow, PlanningFailure):
+    stowed = not isinstance(stow, PlanningFailure)
+    if stowed:
         segments.append(ArmSegment("stow", stow, opening, stow_mode))
     for segment in segments:
         timed = _timed(scene, segment, held, limits, config)
@@ -293,7 +294,7 @@ def _place_with(scene: PlanningScene, q_start: np.ndarray, width: float, opening
     # No stow from here (the stowed arm would stand in the goal furniture or what is on
     # it, with the base this close): the plan ends raised after the retreat; the caller
     # backs the base off and stows there.
-    q_end = q_stow if len(segments) == 4 else scene.arm_q(retreat[-1])
+    q_end = q_stow if stowed else scene.arm_q(retreat[-1])
     return ArmPlan(segments, held=held, q_end=np.asarray(q_end, float))
 
 

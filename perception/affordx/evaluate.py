@@ -209,8 +209,7 @@ def _noun_prompts(eval_set: EvalSet, chunk: list[EvalImage]) -> list[Prompt]:
     for image in chunk:
         task = kb.task(image.task)
         named = [a["category"] for a in image.annotations if positive(a)]
-        prompts.append(noun_prompt(task, named[0] if named else
-                                   task.categories[task.ranks.index(min(task.ranks))]))
+        prompts.append(noun_prompt(task, named[0] if named else task.categories[0]))  # best first
     return prompts
 
 
