@@ -107,6 +107,8 @@ HIGH_GRID_MARGIN = 0.02  # m below the lowest raised part: furniture above it bl
 GOAL_CLEARANCE = WRIST_BESIDE + HIGH_GRID_MARGIN + 0.02
 SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
+VIEWPOINT_EXTRA = (0.0, 0.05, 0.1, 0.15, 0.25, 0.35)  # m beyond standoff_distance, where blocked
+VIEWPOINT_ALTERNATIVES = 3  # other viewpoints tried when no base path reaches the first
 TRIED_GRASP_DISTANCE = 0.02  # m: a grasp this near one that slipped counts as the same
 EMPTY_GRIP_MARGIN = 0.003  # m: fingers this near their closed command hold nothing
 
@@ -590,16 +592,20 @@ class Executor:
         target_xyz = choice.centroid
         # (ii) viewpoint
         with self._phase("viewpoint"):
-            pose = self.planner.standoff_pose(target_xyz[:2], self.scenario.planning.standoff_distance,
-                                              HEAD_CAMERA_XY, prefer_xy=self.base_pose()[:2],
-                                              extra=(0.0, 0.05, 0.1, 0.15, 0.25, 0.35))
-            if isinstance(pose, PlanningFailure):
-                raise SubTaskFailure("no_viewpoint", pose.reason)
-            self._drive(pose, why="viewpoint")
-            self._set_head(self._look_tilt(target_xyz))
+            self._drive_to_viewpoint(target_xyz)
         visited = [self.base_pose()]  # base poses grasps were planned from
         failed: list[tuple[np.ndarray, np.ndarray]] = []  # grasps that did not hold
         moves = grasp_try = 0
+
+        def moved_elsewhere(failure: PlanningFailure) -> bool:
+            """Whether the base went to another grasp pose (within ``max_standoffs``)."""
+            nonlocal moves
+            if moves < self.config.max_standoffs and self._move_for_grasp(
+                    target_xyz, failure, visited):
+                moves += 1
+                return True
+            return False
+
         while True:
             with self._phase("perceive"):
                 frame, candidates = self._perceive(task, set(), choosing=False)
@@ -632,18 +638,14 @@ class Executor:
                         reason=grasps.reason if isinstance(grasps, PlanningFailure) else "",
                         grasps=0 if isinstance(grasps, PlanningFailure) else len(grasps.grasps))
             if isinstance(grasps, PlanningFailure):
-                if moves < self.config.max_standoffs and self._move_for_grasp(
-                        target_xyz, grasps, visited):
-                    moves += 1
+                if moved_elsewhere(grasps):
                     continue
                 raise SubTaskFailure("no_grasp", grasps.reason)
             ranked = [g for g in rank_for_holding(grasps.grasps, target.object_points)
                       if not _tried_before(g, target_xyz, failed)]
             if not ranked:  # only grasps that already slipped: another base pose, or stop
                 self._event("grasp_plan_exhausted", object=choice.name, failed=len(failed))
-                if moves < self.config.max_standoffs and self._move_for_grasp(
-                        target_xyz, PlanningFailure("no_grasp", "every grasp was tried"), visited):
-                    moves += 1
+                if moved_elsewhere(PlanningFailure("no_grasp", "every grasp was tried")):
                     continue
                 raise SubTaskFailure("grasp", "the object was not lifted and held "
                                               f"({len(failed)} grasps tried)")
@@ -653,9 +655,7 @@ class Executor:
                                  self._arm_limits(scene), self.rng, min_lift=clear)
             if isinstance(pick, PlanningFailure):
                 self._event("pick_plan", object=choice.name, ok=False, reason=pick.reason)
-                if moves < self.config.max_standoffs and self._move_for_grasp(
-                        target_xyz, pick, visited):
-                    moves += 1
+                if moved_elsewhere(pick):
                     continue
                 raise SubTaskFailure(pick.kind, f"pick: {pick.reason}")
             self._event("pick_plan", object=choice.name, ok=True,
@@ -680,6 +680,36 @@ class Executor:
         if not outcome.place:
             raise SubTaskFailure("place", "the object does not rest on the goal top")
         self.placed.append((choice.name, self.object_pose(choice.name).translation()[:2].copy()))
+
+    def _drive_to_viewpoint(self, target_xyz: np.ndarray) -> None:
+        """Drive to where the head camera sees the target from ``standoff_distance`` and look
+        at it. The nearest such pose can be free yet cut off (a gap the base fits through
+        only at headings the search cannot turn to): then up to ``VIEWPOINT_ALTERNATIVES``
+        other free poses round the target, at other headings, before ``no_base_path``."""
+        distance = self.scenario.planning.standoff_distance
+        pose = self.planner.standoff_pose(target_xyz[:2], distance, HEAD_CAMERA_XY,
+                                          prefer_xy=self.base_pose()[:2], extra=VIEWPOINT_EXTRA)
+        if isinstance(pose, PlanningFailure):
+            raise SubTaskFailure("no_viewpoint", pose.reason)
+        try:
+            self._drive(pose, why="viewpoint")
+        except SubTaskFailure as failure:
+            if failure.kind != "no_base_path":
+                raise
+            others = alternative_standoffs(self.planner, target_xyz[:2], pose,
+                                           distance=distance, reference_xy=HEAD_CAMERA_XY,
+                                           extra=VIEWPOINT_EXTRA, count=VIEWPOINT_ALTERNATIVES)
+            self._event("viewpoint_unreachable", reason=failure.reason, others=len(others))
+            for other in others:
+                try:
+                    self._drive(other, why="another viewpoint")
+                    break
+                except SubTaskFailure as again:
+                    if again.kind != "no_base_path":
+                        raise
+            else:
+                raise failure from None
+        self._set_head(self._look_tilt(target_xyz))
 
     def _approach_for_grasp(self, target_xyz: np.ndarray) -> bool:
         """Drive to a pose with the arm's mount ``grasp_reach`` from the target; False (and

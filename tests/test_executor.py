@@ -240,6 +240,22 @@ def test_drink_water_succeeds_end_to_end_with_the_oracle(tmp_path):
     assert subtask["chosen_category"] in ("mug", "glass", "bottle", "cup", "paper_cup")
 
 
+@pytest.mark.slow
+def test_a_viewpoint_no_base_path_reaches_is_replaced_by_another(tmp_path):
+    """build_workspace's seed-18 layout: the nearest pose that sees the phone is free but
+    cut off from the start (A* exhausts its expansions); another heading round the phone
+    is driven to instead, and the phone is fetched."""
+    scenario = load_scenario(SCENARIOS / "build_workspace.yaml", scenario_text=(
+        "{random_seed: 18, task: {goal: 'type with something'}, output: {replay: false}}"))
+    result = run_episode(scenario, tmp_path / "run", source="build_workspace.yaml")
+    assert result.status == "ok", result.error
+    events = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    assert any(e["event"] == "viewpoint_unreachable" for e in events)
+    assert any(e["event"] == "drive" and e["why"] == "another viewpoint" for e in events)
+    (subtask,) = result.goal["subtasks"]
+    assert subtask["chosen_category"] == "phone" and subtask["grasp"], subtask
+
+
 def test_carry_planner_holds_the_object_over_a_table_but_not_over_a_counter():
     from planning.navigation import Footprint, ROBOT_FOOTPRINT, BasePlanner
     from systems.scenario import RoomConfig
