@@ -46,6 +46,9 @@ UNSEEN_HEIGHT = 0.3
 CLUTTER_SHADOW = 0.10
 # Joint velocity and acceleration limits are scaled by this while holding an object.
 HOLDING_RATE_SCALE = 0.4
+# Shallow grasps: a centimetre of lever about the pads counts as much as a millimetre of pad
+# on the body (rank_for_holding).
+LEVER_WEIGHT = 0.1
 
 
 @dataclass
@@ -93,15 +96,33 @@ def pad_overlap(grasp: Grasp, points: np.ndarray, pad_half_width: float = 0.01) 
     return float(np.ptp(local[inside, 2]))
 
 
-def rank_for_holding(grasps: list[Grasp], points: np.ndarray, deep: float = 0.03
-                     ) -> list[Grasp]:
+def lever_arm(grasp: Grasp, points: np.ndarray) -> float:
+    """How far, in plan, the object's centroid lies from the line between the pads: gravity
+    and the carry's accelerations turn the object about that line with this lever, and two
+    small pad contacts resist little torque (a phone pinched near one end swings out)."""
+    axis = np.asarray(grasp.closing_axis[:2], float)
+    offset = np.asarray(points, float).mean(axis=0)[:2] - grasp.pose.translation()[:2]
+    if np.linalg.norm(axis) < 1e-6:  # a vertical closing axis: the whole offset
+        return float(np.linalg.norm(offset))
+    axis /= np.linalg.norm(axis)
+    return float(np.linalg.norm(offset - (offset @ axis) * axis))
+
+
+def rank_for_holding(grasps: list[Grasp], points: np.ndarray, deep: float = 0.03,
+                     lever_weight: float = LEVER_WEIGHT) -> list[Grasp]:
     """Grasps whose pads overlap the object at least ``deep`` first, in the planner's order;
-    then the shallower ones, deepest first (physics grasping holds by friction alone: on a
-    flat object lying on a table a few millimetres more of pad on its body decide)."""
+    then the shallower ones, deepest and most central first (physics grasping holds by
+    friction alone: on a flat object lying on a table a few millimetres more of pad on its
+    body decide, and so does the lever about the pads; ``lever_weight`` trades them)."""
     overlaps = [pad_overlap(g, points) for g in grasps]
-    order = sorted(range(len(grasps)),
-                   key=lambda k: (overlaps[k] < deep, k if overlaps[k] >= deep else -overlaps[k]))
-    return [grasps[k] for k in order]
+    levers = [lever_arm(g, points) for g in grasps]
+
+    def key(k: int) -> tuple[bool, float]:
+        if overlaps[k] >= deep:
+            return False, k
+        return True, -overlaps[k] + lever_weight * levers[k]
+
+    return [grasps[k] for k in sorted(range(len(grasps)), key=key)]
 
 
 def pick_scene(placement: RobotPlacement, known: list[ObstacleBox],

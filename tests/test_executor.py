@@ -21,7 +21,7 @@ from systems.episode import run_episode
 from systems.executor import Candidate, _nearest, _spare_first, _tried_before
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
-from systems.manipulation import pad_overlap, rank_for_holding
+from systems.manipulation import lever_arm, pad_overlap, rank_for_holding
 from systems.robot import RobotHandles
 from systems.scene_geometry import inside_region, surface_under, top_box
 from systems.station import build_station
@@ -128,6 +128,25 @@ def test_on_a_flat_object_the_deepest_of_the_shallow_grasps_comes_first():
     high, middle, low = (_grasp_from_above(z, 0.02) for z in (0.0245, 0.022, 0.0205))
     assert pad_overlap(high, points) < pad_overlap(middle, points) < pad_overlap(low, points)
     assert rank_for_holding([high, middle, low], points) == [low, middle, high]
+
+
+def test_on_a_flat_object_a_central_grasp_beats_a_slightly_deeper_one_near_its_end():
+    """A phone-like slab 8 mm thick: pinched across its width near one end, gravity turns
+    it about the pads with a 6 cm lever; a central pinch 1 mm shallower holds it."""
+    rng = np.random.default_rng(2)
+    points = np.column_stack([rng.uniform(-0.075, 0.075, 4000), rng.uniform(-0.035, 0.035, 4000),
+                              rng.uniform(0.0, 0.008, 4000)])
+    end = _grasp_from_above(0.0215, 0.07)  # pads 6.5 mm down the slab ...
+    end.pose = RigidTransform(end.pose.rotation(), [0.06, 0.0, 0.0215])  # ... 6 cm off centre
+    central = _grasp_from_above(0.0225, 0.07)  # 5.5 mm down, on the centre
+    assert pad_overlap(central, points) < pad_overlap(end, points) < 0.03
+    assert lever_arm(end, points) == pytest.approx(0.06, abs=0.003)
+    assert lever_arm(central, points) < 0.003
+    assert rank_for_holding([end, central], points) == [central, end]
+    # along the closing axis the offset is no lever: the pads' line passes the centroid
+    across = _grasp_from_above(0.0215, 0.07)
+    across.pose = RigidTransform(across.pose.rotation(), [0.0, 0.02, 0.0215])
+    assert lever_arm(across, points) < 0.003
 
 
 def test_a_grasp_that_slipped_is_not_tried_again_but_its_neighbours_are():
