@@ -109,6 +109,7 @@ SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
 VIEWPOINT_EXTRA = (0.0, 0.05, 0.1, 0.15, 0.25, 0.35)  # m beyond standoff_distance, where blocked
 VIEWPOINT_ALTERNATIVES = 3  # other viewpoints tried when no base path reaches the first
+SEARCH_VIEW_WIDTH = 1.0  # m of a surface the head camera takes in from the viewing distance
 TRIED_GRASP_DISTANCE = 0.02  # m: a grasp this near one that slipped counts as the same
 EMPTY_GRIP_MARGIN = 0.003  # m: fingers this near their closed command hold nothing
 
@@ -465,10 +466,47 @@ class Executor:
             except SubTaskFailure:
                 return fallback
             return self._find(task, exclude, returning=True) or fallback
+        if not returning:
+            found, more = self._search_surfaces(task, exclude)
+            if found:
+                return found
+            fallback = fallback or more
         if fallback:
             self._event("needed_later_taken", task=task, object=fallback[0].name,
                         needed_by=list(fallback[0].needed_later))
         return fallback
+
+    def _search_surfaces(self, task: str, exclude: set[str]
+                         ) -> tuple[list[Candidate], list[Candidate]]:
+        """Look at the map's furniture surfaces from the viewing distance, nearest first (at
+        most ``search_surfaces``): a thin object on a counter 3 m away spans a few pixels
+        from where the robot turned. The candidates no later sub-task needs (best first)
+        and, when there are none, those it does."""
+        here = self.base_pose()[:2]
+        surfaces = sorted((surface for piece in self.station.layout.furniture
+                           for surface in piece.surfaces),
+                          key=lambda s: float(np.linalg.norm(np.asarray(s.center[:2]) - here)))
+        fallback: list[Candidate] = []
+        for index, surface in enumerate(surfaces[:self.config.search_surfaces], start=1):
+            length = 2.0 * surface.half_size[0]
+            views = max(1, math.ceil(length / SEARCH_VIEW_WIDTH))  # a long counter: two
+            for k in range(views):
+                along = (k + 0.5) * length / views - length / 2.0
+                spot = np.array([*surface.to_world((along, 0.0)), surface.center[2]])
+                try:
+                    self._drive_to_viewpoint(spot, why="search a surface")
+                except SubTaskFailure as failure:
+                    self._event("search_surface", surface=surface.furniture, reached=False,
+                                reason=str(failure))
+                    continue
+                _, candidates = self._perceive(task, exclude)
+                self._event("search_surface", surface=surface.furniture, reached=True,
+                            found=len(candidates), at=[round(float(v), 2) for v in spot])
+                ordered = _spare_first(candidates)
+                if ordered:
+                    return ordered, []
+                fallback = fallback or candidates
+        return [], fallback
 
     def _target_view(self, frame: CameraFrame, candidate: Candidate) -> PerceivedTarget:
         """Split the view's cloud by the detection's mask into object and scene clouds."""
@@ -681,7 +719,7 @@ class Executor:
             raise SubTaskFailure("place", "the object does not rest on the goal top")
         self.placed.append((choice.name, self.object_pose(choice.name).translation()[:2].copy()))
 
-    def _drive_to_viewpoint(self, target_xyz: np.ndarray) -> None:
+    def _drive_to_viewpoint(self, target_xyz: np.ndarray, why: str = "viewpoint") -> None:
         """Drive to where the head camera sees the target from ``standoff_distance`` and look
         at it. The nearest such pose can be free yet cut off (a gap the base fits through
         only at headings the search cannot turn to): then up to ``VIEWPOINT_ALTERNATIVES``
@@ -692,7 +730,7 @@ class Executor:
         if isinstance(pose, PlanningFailure):
             raise SubTaskFailure("no_viewpoint", pose.reason)
         try:
-            self._drive(pose, why="viewpoint")
+            self._drive(pose, why=why)
         except SubTaskFailure as failure:
             if failure.kind != "no_base_path":
                 raise
@@ -702,7 +740,7 @@ class Executor:
             self._event("viewpoint_unreachable", reason=failure.reason, others=len(others))
             for other in others:
                 try:
-                    self._drive(other, why="another viewpoint")
+                    self._drive(other, why=f"{why}: another pose")
                     break
                 except SubTaskFailure as again:
                     if again.kind != "no_base_path":

@@ -325,6 +325,10 @@ class ExecutorConfig:
     # most this many extra views.
     look_around_views: int = 7
     look_around_step_deg: float = 45.0
+    # When that finds nothing here nor at the start: visit at most this many furniture
+    # surfaces from the map, nearest first, and look at each from the viewing distance
+    # (an object far across the room spans too few pixels to be seen); 0: off.
+    search_surfaces: int = 4
     # Grasp success: the object lifted at least this much above where it stood, held so long.
     lift_check: float = 0.10
     hold_seconds: float = 2.0
@@ -592,6 +596,7 @@ def _validate_executor(scenario: Scenario, source: str) -> None:
     _require(0 <= ex.look_around_views <= 16, source, "executor.look_around_views",
              "must be 0 to 16")
     _require(0 <= ex.max_standoffs <= 6, source, "executor.max_standoffs", "must be 0 to 6")
+    _require(0 <= ex.search_surfaces <= 16, source, "executor.search_surfaces", "must be 0 to 16")
     for name in ("look_around_step_deg", "lift_check", "hold_seconds", "grasp_reach",
                  "max_subtask_sim_s"):
         value = getattr(ex, name)

@@ -219,6 +219,7 @@ def test_objects_a_later_sub_task_needs_come_last_or_not_at_all():
     ("{executor: {grasp_mode: glue}}", "executor.grasp_mode"),
     ("{executor: {max_objects: 0}}", "executor.max_objects"),
     ("{executor: {max_standoffs: -1}}", "executor.max_standoffs"),
+    ("{executor: {search_surfaces: 17}}", "executor.search_surfaces"),
     ("{executor: {hold_seconds: -1}}", "executor.hold_seconds"),
     ("{executor: {snapshot_camera: nope}}", "executor.snapshot_camera"),
     ("{robot: {motion: [{time: 1.0, head_tilt_deg: 20}]}}", "robot.motion"),
@@ -232,7 +233,7 @@ def test_bad_executor_settings_name_the_field(text, field):
 # ----------------------------------------------------------------------------- failures
 def test_a_task_nothing_serves_is_a_recorded_typed_failure(tmp_path):
     scenario = load_scenario(DRINK, scenario_text=(
-        "{task: {goal: 'spread butter with something'}, executor: {look_around_views: 0}}"))
+        "{task: {goal: 'spread butter with something'}, executor: {look_around_views: 0, search_surfaces: 0}}"))
     result = run_episode(scenario, tmp_path / "run", source=str(DRINK))
     assert result.status == "ok"  # the episode ran; the sub-task failed
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
@@ -270,9 +271,31 @@ def test_a_viewpoint_no_base_path_reaches_is_replaced_by_another(tmp_path):
     assert result.status == "ok", result.error
     events = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
     assert any(e["event"] == "viewpoint_unreachable" for e in events)
-    assert any(e["event"] == "drive" and e["why"] == "another viewpoint" for e in events)
+    assert any(e["event"] == "drive" and e["why"] == "viewpoint: another pose" for e in events)
     (subtask,) = result.goal["subtasks"]
     assert subtask["chosen_category"] == "phone" and subtask["grasp"], subtask
+
+
+@pytest.mark.slow
+def test_an_object_too_far_to_see_is_found_by_searching_the_surfaces(tmp_path):
+    """Grasp trial scene 1, layout 2: the spoon lies at the far end of the counter, 3 m
+    from the start (7 pixels there); looking at the map's surfaces in turn finds it."""
+    import yaml
+
+    sweep = yaml.safe_load((SCENARIOS / "grasp_trials.yaml").read_text())
+    scene_1 = next(v for axis in sweep["axes"] if axis["name"] == "scene"
+                   for v in axis["values"] if v["name"] == "scene 1")["scenario_text"]
+    scenario = load_scenario(
+        SCENARIOS / "grasp_trial_room.yaml", extra_texts=[("scene 1", scene_1)],
+        scenario_text=("{random_seed: 2, task: {goal: spread butter with something},"
+                       " output: {replay: false}, executor: {max_standoffs: 0}}"))
+    result = run_episode(scenario, tmp_path / "run", source="grasp_trial_room.yaml")
+    assert result.status == "ok", result.error
+    events = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    searched = [e for e in events if e["event"] == "search_surface"]
+    assert searched and searched[-1]["surface"] == "counter" and searched[-1]["found"] >= 1
+    (subtask,) = result.goal["subtasks"]
+    assert subtask["chosen_category"] == "spoon" and subtask["reasoning"], subtask
 
 
 def test_carry_planner_holds_the_object_over_a_table_but_not_over_a_counter():

@@ -111,7 +111,7 @@ class _PlacingExecutor(Executor):
 
 def _executor(tmp_path: Path, drop: set[str] = frozenset()) -> tuple[Executor, RunDirectory]:
     scenario = load_scenario(DRINK, scenario_text=(
-        "{executor: {look_around_views: 0}, output: {replay: false}}"))
+        "{executor: {look_around_views: 0, search_surfaces: 0}, output: {replay: false}}"))
     station = build_station(scenario, resolve_layout(scenario, str(DRINK)), frame_sink=None)
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
@@ -186,7 +186,7 @@ def test_task_count_reaches_a_single_task_goal(tmp_path):
     """A goal that is one task asks for executor.task_count objects (recorded in metrics)."""
     scenario = load_scenario(DRINK, scenario_text=(
         "{task: {goal: 'spread butter with something'}, output: {replay: false},"
-        " executor: {look_around_views: 0, task_count: 2}}"))
+        " executor: {look_around_views: 0, search_surfaces: 0, task_count: 2}}"))
     started = time.perf_counter()
     result = run_episode(scenario, tmp_path / "run", source=str(DRINK))
     assert result.status == "ok", result.error
