@@ -596,7 +596,9 @@ class Executor:
                 break
             except SubTaskFailure as failure:
                 item.failure = str(failure)
-                if failure.kind == "dropped":  # where it fell it may serve still: look again
+                # Dropped in the carry, or knocked off the table by the fingers (then not
+                # seen where it stood: "lost"): where it fell it may serve still, look again.
+                if failure.kind in ("dropped", "lost"):
                     taken.discard(choice.name)
                 self._event("attempt_failed", task=task, object=choice.name, item=item_index,
                             count=count, failure=failure.kind, reason=failure.reason)

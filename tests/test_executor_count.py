@@ -89,13 +89,18 @@ def test_a_failed_object_names_which_of_the_count_it_was():
 # ----------------------------------------------------------------------------- selection
 class _PlacingExecutor(Executor):
     """Puts the chosen object straight onto the goal top instead of driving and grasping;
-    objects named in ``drop`` fail their grasp instead (the next object is then tried)."""
+    objects named in ``drop`` fail their grasp instead (the next object is then tried), those
+    in ``lose_once`` are not seen from the viewpoint the first time (knocked away)."""
 
     drop: set[str] = set()
+    lose_once: set[str] = set()
 
     def _fetch(self, task, choice, outcome):
         if choice.name in self.drop:
             raise SubTaskFailure("grasp", "the object was not lifted and held")
+        if choice.name in self.lose_once:
+            self.lose_once.discard(choice.name)
+            raise SubTaskFailure("lost", "the target is not seen from the viewpoint")
         outcome.grasp = True
         top = self.goal_top
         x = top.center[0] - 0.25 + 0.2 * len(self.placed)
@@ -166,6 +171,17 @@ def test_an_object_that_failed_is_not_taken_again(tmp_path):
     events = _events(run)
     failed = [(e["object"], e["item"]) for e in events if e["event"] == "attempt_failed"]
     assert failed == [("mug_1", 1)]
+
+
+def test_an_object_lost_from_view_is_looked_for_again(tmp_path):
+    """The mug is not seen from its viewpoint (knocked off the table, say): it is not
+    crossed off as tried, the next look finds it again, and it is brought."""
+    executor, run = _executor(tmp_path)
+    executor.lose_once = {"mug_1"}
+    (outcome,) = executor.run([TASK]).subtasks
+    assert outcome.success and outcome.chosen_object == "mug_1" and outcome.attempts == 2
+    events = _events(run)
+    assert [e["object"] for e in events if e["event"] == "choice"] == ["mug_1", "mug_1"]
 
 
 def test_count_one_and_a_plain_text_are_the_old_behaviour(tmp_path):
