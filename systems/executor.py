@@ -432,17 +432,44 @@ class Executor:
                           float(np.linalg.norm(np.asarray(target[:2]) - head)))
         return float(np.clip(tilt, math.radians(-29.0), math.radians(74.0)))
 
-    def _find(self, task: str, exclude: set[str], returning: bool = False) -> list[Candidate]:
-        """Perceive; when nothing serves the task here, turn on the spot and look again.
+    def _find(self, task: str, exclude: set[str]) -> list[Candidate]:
+        """Perceive; when nothing serves the task here, turn on the spot and look again, then
+        from where the robot started, then at the map's furniture surfaces.
 
         Objects the backend also finds for a later sub-task are kept for it while another
-        serves this one: with only those in view the robot looks around for another first,
-        and takes the best of them when there is none (a mug serves "hold pens" too, and
-        taken for it, leaves "drink coffee" nothing)."""
+        serves this one: with only those in view the robot looks on for another first, and
+        takes the best of them when there is none (a mug serves "hold pens" too, and taken
+        for it, leaves "drink coffee" nothing)."""
+        found, fallback = self._look_around(task, exclude)
+        if found:
+            return found
+        if np.linalg.norm(self.base_pose()[:2] - self.home[:2]) > 0.5:
+            try:  # nothing near here: look around again from where the robot started
+                self._drive(self.home, why="back to the start to look around")
+                found, more = self._look_around(task, exclude)
+                if found:
+                    return found
+                fallback = fallback or more
+            except SubTaskFailure as failure:
+                self._event("look_around", view=0, turned=False, reason=failure.reason)
+        found, more = self._search_surfaces(task, exclude)
+        if found:
+            return found
+        fallback = fallback or more
+        if fallback:
+            self._event("needed_later_taken", task=task, object=fallback[0].name,
+                        needed_by=list(fallback[0].needed_later))
+        return fallback
+
+    def _look_around(self, task: str, exclude: set[str]
+                     ) -> tuple[list[Candidate], list[Candidate]]:
+        """Perceive here, then after each turn on the spot (``look_around_views``) until a
+        view holds candidates no later sub-task needs: those (best first, the others after
+        them) and, when no view had any, the candidates later sub-tasks need."""
         _, candidates = self._perceive(task, exclude)
-        ordered = _spare_first(candidates)
-        if ordered:
-            return ordered
+        found = _spare_first(candidates)
+        if found:
+            return found, []
         fallback = candidates
         self._set_head(math.radians(LOOK_TILT_DEG))
         step = math.radians(self.config.look_around_step_deg)
@@ -456,25 +483,11 @@ class Executor:
                 continue
             _, candidates = self._perceive(task, exclude)
             self._event("look_around", view=view, turned=True, found=len(candidates))
-            ordered = _spare_first(candidates)
-            if ordered:
-                return ordered
-            fallback = fallback or candidates
-        if np.linalg.norm(self.base_pose()[:2] - self.home[:2]) > 0.5 and not returning:
-            try:  # nothing near here: look around again from where the robot started
-                self._drive(self.home, why="back to the start to look around")
-            except SubTaskFailure:
-                return fallback
-            return self._find(task, exclude, returning=True) or fallback
-        if not returning:
-            found, more = self._search_surfaces(task, exclude)
+            found = _spare_first(candidates)
             if found:
-                return found
-            fallback = fallback or more
-        if fallback:
-            self._event("needed_later_taken", task=task, object=fallback[0].name,
-                        needed_by=list(fallback[0].needed_later))
-        return fallback
+                return found, []
+            fallback = fallback or candidates
+        return [], fallback
 
     def _search_surfaces(self, task: str, exclude: set[str]
                          ) -> tuple[list[Candidate], list[Candidate]]:
@@ -487,7 +500,7 @@ class Executor:
                            for surface in piece.surfaces),
                           key=lambda s: float(np.linalg.norm(np.asarray(s.center[:2]) - here)))
         fallback: list[Candidate] = []
-        for index, surface in enumerate(surfaces[:self.config.search_surfaces], start=1):
+        for surface in surfaces[:self.config.search_surfaces]:
             length = 2.0 * surface.half_size[0]
             views = max(1, math.ceil(length / SEARCH_VIEW_WIDTH))  # a long counter: two
             for k in range(views):
@@ -502,9 +515,9 @@ class Executor:
                 _, candidates = self._perceive(task, exclude)
                 self._event("search_surface", surface=surface.furniture, reached=True,
                             found=len(candidates), at=[round(float(v), 2) for v in spot])
-                ordered = _spare_first(candidates)
-                if ordered:
-                    return ordered, []
+                found = _spare_first(candidates)
+                if found:
+                    return found, []
                 fallback = fallback or candidates
         return [], fallback
 
