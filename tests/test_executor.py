@@ -292,10 +292,12 @@ def test_an_object_too_far_to_see_is_found_by_searching_the_surfaces(tmp_path):
     result = run_episode(scenario, tmp_path / "run", source="grasp_trial_room.yaml")
     assert result.status == "ok", result.error
     events = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
-    searched = [e for e in events if e["event"] == "search_surface"]
-    assert searched and searched[-1]["surface"] == "counter" and searched[-1]["found"] >= 1
+    searched = [e for e in events if e["event"] in ("search_surface", "choice")]
+    first = next(k for k, e in enumerate(searched) if e["event"] == "choice")
+    assert first > 0 and searched[first]["object"] == "spoon_1"
+    assert searched[first - 1]["surface"] == "counter" and searched[first - 1]["found"] >= 1
     (subtask,) = result.goal["subtasks"]
-    assert subtask["chosen_category"] == "spoon" and subtask["reasoning"], subtask
+    assert subtask["reasoning"], subtask
 
 
 def test_carry_planner_holds_the_object_over_a_table_but_not_over_a_counter():
