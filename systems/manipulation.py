@@ -100,8 +100,12 @@ def lever_arm(grasp: Grasp, points: np.ndarray) -> float:
     """How far, in plan, the object's centroid lies from the line between the pads: gravity
     and the carry's accelerations turn the object about that line with this lever, and two
     small pad contacts resist little torque (a phone pinched near one end swings out)."""
+    return _lever_about(grasp, np.asarray(points, float).mean(axis=0)[:2])
+
+
+def _lever_about(grasp: Grasp, centroid_xy: np.ndarray) -> float:
     axis = np.asarray(grasp.closing_axis[:2], float)
-    offset = np.asarray(points, float).mean(axis=0)[:2] - grasp.pose.translation()[:2]
+    offset = centroid_xy - grasp.pose.translation()[:2]
     if np.linalg.norm(axis) < 1e-6:  # a vertical closing axis: the whole offset
         return float(np.linalg.norm(offset))
     axis /= np.linalg.norm(axis)
@@ -115,12 +119,12 @@ def rank_for_holding(grasps: list[Grasp], points: np.ndarray, deep: float = 0.03
     friction alone: on a flat object lying on a table a few millimetres more of pad on its
     body decide, and so does the lever about the pads; ``lever_weight`` trades them)."""
     overlaps = [pad_overlap(g, points) for g in grasps]
-    levers = [lever_arm(g, points) for g in grasps]
+    centroid_xy = np.asarray(points, float).mean(axis=0)[:2]
 
     def key(k: int) -> tuple[bool, float]:
         if overlaps[k] >= deep:
             return False, k
-        return True, -overlaps[k] + lever_weight * levers[k]
+        return True, -overlaps[k] + lever_weight * _lever_about(grasps[k], centroid_xy)
 
     return [grasps[k] for k in sorted(range(len(grasps)), key=key)]
 
