@@ -99,6 +99,10 @@ class GraspConfig:
     weight_approach: float = 0.6
     weight_centre: float = 4.0  # per metre from the object's centre axis
     weight_support: float = 0.3
+    # How far along the approach the pads cover the object, up to ``full_coverage``: a
+    # friction hold on a low object (a pen's barrel) needs the pads past its widest line.
+    weight_coverage: float = 0.8
+    full_coverage: float = 0.03  # m
 
 
 @dataclass
@@ -221,8 +225,13 @@ def plan_grasps(
     # the seed depth (tool z of the seed) that puts a top-face seed's fingertips just above the support
     flat_depth = (gripper.fingertip_z - (height - config.flat_tip_gap)
                   if height < config.flat_height else None)
+    # A pen or a spoon lying down, pinched from above with its top-face seeds, gets the
+    # pad tips only about half-way down: the pad edge then rides on the barrel's widest line
+    # and a closing finger rolls it out (a gel pen flew off the table). Pads reaching to
+    # ``flat_tip_gap`` above the support hold it on their faces.
     candidates = _geometric_candidates(points, normals, centroid, approaches, config, gripper,
-                                       rng, towards, furniture, view, hidden)
+                                       rng, towards, furniture, view, hidden,
+                                       thin_depth=flat_depth)
     if not candidates and flat_depth is not None:  # only then: where both exist the others hold better
         candidates = _geometric_candidates(points, normals, centroid, approaches,
                                            replace(config, seed_depths=()), gripper, rng,
@@ -413,9 +422,12 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
                           gripper: GripperGeometry, rng: np.random.Generator,
                           towards: np.ndarray, furniture: Sequence[ObstacleBox],
                           viewpoint: np.ndarray | None = None,
-                          hidden: float = 0.0, flat_depth: float | None = None) -> list[Grasp]:
+                          hidden: float = 0.0, flat_depth: float | None = None,
+                          thin_depth: float | None = None) -> list[Grasp]:
     """Antipodal candidates clear of furniture, best score first, near-duplicates dropped.
-    ``flat_depth``: the extra seed depth of a flat object (``GraspConfig.flat_height``)."""
+    ``flat_depth``: the extra seed depth of a flat object (``GraspConfig.flat_height``), with
+    the lenient edge test; ``thin_depth``: the same depth for runs thinner than
+    ``thin_width`` only, with the usual tests."""
     seeds = rng.choice(len(points), size=min(config.num_seeds, len(points)), replace=False)
     n = normals[seeds]  # (S, 3)
     y = n[:, None, :] - np.einsum("sk,ak->sa", n, approaches)[:, :, None] * approaches[None]
@@ -450,11 +462,15 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     max_width = gripper.max_opening - 2 * config.min_clearance
     cos_cone = math.cos(math.radians(config.friction_cone_deg))
     rows: list[tuple] = []
-    depths = [(s, config) for s in config.seed_depths]
+    # (seed depth, edge-test config, widest run kept)
+    depths = [(s, config, max_width) for s in config.seed_depths]
+    if thin_depth is not None:
+        depths.append((thin_depth, config, config.thin_width))
     if flat_depth is not None:
         depths.append((flat_depth, replace(config, facing_cos=config.flat_facing_cos,
-                                           along_face_sin=config.flat_along_face_sin)))
-    for s, edges in depths:
+                                           along_face_sin=config.flat_along_face_sin),
+                       max_width))
+    for s, edges, widest in depths:
         z0, z1 = gripper.pad_z_range[0] - s, gripper.pad_z_range[1] - s
         slab = across & (local[2] >= z0) & (local[2] <= z1)
         c = _contact_runs(slab, local, normal_y, normal_a, edges)
@@ -465,12 +481,13 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
             thin = _thin_part(local[:, doubtful], across[doubtful], z0, z1, sub, config)
             c["antipodal"][doubtful] = np.where(thin, sub["antipodal"], sub["measured"])
         c["antipodal"] = np.where(c["width"] < config.thin_width, c["antipodal"], c["measured"])
-        ok = (c["width"] <= max_width) & (c["width"] >= 0.002)
+        ok = (c["width"] <= widest) & (c["width"] >= 0.002)
         ok &= (c["n_low"] >= config.min_contact_points) & (c["n_high"] >= config.min_contact_points)
         ok &= c["antipodal"] >= cos_cone
         for b in np.flatnonzero(ok):
             rows.append((b, s, c["lo"][b], c["hi"][b], c["antipodal"][b],
-                         c["n_low"][b] + c["n_high"][b], c["lo_xz"][b], c["hi_xz"][b]))
+                         c["n_low"][b] + c["n_high"][b], c["lo_xz"][b], c["hi_xz"][b],
+                         c["depth"][b]))
     if not rows:
         return []
     b = np.array([r[0] for r in rows])
@@ -479,11 +496,13 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     hi = np.array([r[3] for r in rows])
     antipodal = np.array([r[4] for r in rows])
     support = np.minimum(1.0, np.array([r[5] for r in rows]) / 20.0)
+    coverage = np.minimum(1.0, np.array([r[8] for r in rows]) / config.full_coverage)
     Rb = R[b]
     tcp = origin[b] + 0.5 * (lo + hi)[:, None] * Rb[:, :, 1] - s[:, None] * Rb[:, :, 2]
     off_axis = np.linalg.norm((tcp - centroid)[:, :2], axis=1)
     score = (config.weight_antipodal * antipodal + config.weight_approach * approach_pref[b]
-             - config.weight_centre * off_axis + config.weight_support * support)
+             - config.weight_centre * off_axis + config.weight_support * support
+             + config.weight_coverage * coverage)
     openings = np.minimum(hi - lo + 2 * config.clearance, gripper.max_opening)
     if viewpoint is not None and hidden > 0:
         # The far contact may lie up to ``hidden`` behind what was seen: open wider on that
@@ -576,13 +595,14 @@ def _contact_runs(slab: np.ndarray, local: np.ndarray, normal_y: np.ndarray,
     a_high = np.where((f_high >= config.facing_cos) & y_high, np.maximum(a_high, s_high), a_high)
     antipodal = np.minimum(a_low, a_high)
     width = hi - lo
-    length = np.maximum(_spread(xv, starts)[seed_run], _spread(zv, starts)[seed_run])
+    depth = _spread(zv, starts)[seed_run]
+    length = np.maximum(_spread(xv, starts)[seed_run], depth)
     thin = width < config.thin_width
     shape_term = np.cos(np.arctan2(width, np.maximum(length, 1e-6)))
     antipodal = np.where(thin, np.maximum(antipodal, shape_term), antipodal)
     first, last = starts[seed_run], ends[seed_run]  # the extreme points themselves
     return {"lo": lo, "hi": hi, "width": width, "n_low": n_low, "n_high": n_high,
-            "antipodal": antipodal, "measured": np.minimum(a_low, a_high),
+            "antipodal": antipodal, "measured": np.minimum(a_low, a_high), "depth": depth,
             "lo_xz": np.column_stack([xv[first], zv[first]]),
             "hi_xz": np.column_stack([xv[last], zv[last]])}
 

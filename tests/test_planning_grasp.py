@@ -137,3 +137,20 @@ def test_a_phone_seen_edge_on_is_grasped_across_its_width_with_the_pads_down_its
         assert abs(grasp.width - mesh.extents[1]) < 0.01
         fingertips = grasp.pose.translation()[2] - 0.02  # GRIPPER.fingertip_z along the approach
         assert TABLE_TOP + 0.001 <= fingertips <= TABLE_TOP + 0.004
+
+
+@pytest.mark.parametrize("variant", [0, 1, 4])  # ballpoint, pencil, gel pen
+def test_a_pen_lying_down_is_pinched_with_the_pads_past_its_barrels_widest_line(
+        variant: int) -> None:
+    """From the top-face seeds alone the fingertips stop about half-way down the barrel,
+    where a closing pad's edge rolls a pen out; the best grasp reaches lower."""
+    mesh = posed_mesh("pen", variant)
+    cloud = view_cloud(mesh, VIEWPOINT)
+    plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP)
+    assert isinstance(plan, GraspPlan), plan
+    best = plan.grasps[0]
+    height = mesh.bounds[1, 2] - TABLE_TOP
+    fingertips = best.pose.translation()[2] - 0.02  # GRIPPER.fingertip_z along the approach
+    assert best.approach[2] < -0.95
+    assert TABLE_TOP + 0.001 <= fingertips <= TABLE_TOP + 0.35 * height, (fingertips - TABLE_TOP,
+                                                                         height)
