@@ -96,6 +96,7 @@ MAX_REACH = 0.62  # m, arm mount to target beyond which the base moves closer to
 MATCH_RADIUS = 0.2  # m: a detection this near the target's last position is the target
 SETTLE_S = 0.2
 GRIPPER_CLOSE_S = 0.8
+RELEASE_EASE_S = 0.5  # s to bring the finger command up to their opening before letting go
 CARRY_RATE_SCALE = 0.4  # base velocity and acceleration limits while carrying
 LINK_RADIUS = 0.07  # m around each arm body's origin, for the carrying footprint
 WRIST_BESIDE = 0.06  # m: arm bodies reaching this far below the carried object's bottom ride with it
@@ -905,6 +906,10 @@ class Executor:
         self._run_segment(lower)
         if self.station.attachment is not None and self.station.attachment.attached:
             release(self.plant, self._plant_context(), self.station.attachment)
+        # Ease the squeeze off before opening: the compliant pads hold elastic energy, and
+        # let go at once on an object held off its centre (a pen 14 mm from its middle) they
+        # flicked it off the desk.
+        self._gripper(self._finger_opening(), RELEASE_EASE_S)
         self._gripper(opening, 0.5)
         self._run_segment(retreat)
         if stow:
