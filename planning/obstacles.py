@@ -222,21 +222,31 @@ class DepthView:
     tolerance: float = 0.004
 
     def unknown_above(self, surface: ObstacleBox, height: float, step: float = 0.02,
-                      keep_out: tuple[np.ndarray, float] | None = None) -> np.ndarray:
+                      keep_out: tuple[np.ndarray, float] | None = None,
+                      within: tuple[np.ndarray, float] | None = None) -> np.ndarray:
         """Grid points (N, 3) over ``surface`` (up to ``height`` above its top) that this
         view did not see to be free: outside the image, behind a seen surface (hidden by
         an object or by the robot's own arm) or inside one. Planners take such space as
         occupied. ``keep_out`` = (xy, radius) leaves out a disc (the target, whose hidden
-        parts the grasp planner models itself)."""
+        parts the grasp planner models itself); ``within`` = (xy, radius) keeps only a disc
+        (over the floor, the whole surface is millions of points, nearly all out of view)."""
         hx, hy = surface.half[0], surface.half[1]
+        c, s = np.cos(surface.yaw), np.sin(surface.yaw)
         us = np.arange(-hx + step / 2, hx, step)
         vs = np.arange(-hy + step / 2, hy, step)
+        if within is not None:  # the same lattice, only its part round the disc
+            d = np.asarray(within[0], dtype=float)[:2] - np.asarray(surface.center[:2], float)
+            cu, cv, r = c * d[0] + s * d[1], -s * d[0] + c * d[1], float(within[1])
+            us = us[np.abs(us - cu) <= r + step]
+            vs = vs[np.abs(vs - cv) <= r + step]
         zs = surface.top + np.arange(step / 2, height, step)
         gu, gv, gz = np.meshgrid(us, vs, zs, indexing="ij")
-        c, s = np.cos(surface.yaw), np.sin(surface.yaw)
         points = np.column_stack([surface.center[0] + c * gu.ravel() - s * gv.ravel(),
                                   surface.center[1] + s * gu.ravel() + c * gv.ravel(),
                                   gz.ravel()])
+        if within is not None:
+            points = points[np.linalg.norm(points[:, :2] - np.asarray(within[0])[:2], axis=1)
+                            <= within[1]]
         if keep_out is not None:
             centre, radius = keep_out
             points = points[np.linalg.norm(points[:, :2] - np.asarray(centre)[:2], axis=1)

@@ -43,6 +43,7 @@ from planning.timing import TimingConfig
 # What the camera did not see near a table top counts as occupied up to this height, and
 # seen clutter hides this much behind it (as in benchmarks/planning.py).
 UNSEEN_HEIGHT = 0.3
+PICK_SCENE_RADIUS = 0.9  # m round the target: what the grasp's planning scene holds
 CLUTTER_SHADOW = 0.10
 # Joint velocity and acceleration limits are scaled by this while holding an object.
 HOLDING_RATE_SCALE = 0.4
@@ -133,10 +134,11 @@ def pick_scene(placement: RobotPlacement, known: list[ObstacleBox],
                target: PerceivedTarget) -> PlanningScene:
     """The planning scene at the grasp pose from one view (see module docstring)."""
     centre = target.centroid
-    near = np.linalg.norm(target.scene_points[:, :2] - centre[:2], axis=1) < 0.9
+    near = np.linalg.norm(target.scene_points[:, :2] - centre[:2], axis=1) < PICK_SCENE_RADIUS
     scene_points = target.scene_points[near]
     hidden = target.view.unknown_above(target.support, UNSEEN_HEIGHT,
-                                       keep_out=(centre, target.radius + 0.08))
+                                       keep_out=(centre, target.radius + 0.08),
+                                       within=(centre, PICK_SCENE_RADIUS))
     clutter = cloud_to_boxes(np.vstack([scene_points, hidden]), 0.02, known=known,
                              viewpoint=target.viewpoint, shadow_depth=CLUTTER_SHADOW,
                              name="clutter")

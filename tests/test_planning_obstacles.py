@@ -48,3 +48,17 @@ def test_depth_view_tells_seen_free_from_unknown() -> None:
     surface = ObstacleBox((0.0, 0.0, 1.2), (0.4, 0.4, 0.1), 0.0, "behind the wall")
     hidden = view.unknown_above(surface, 0.1)
     assert len(hidden) > 0 and np.all(hidden[:, 2] > 1.25)
+
+
+def test_unknown_space_within_a_disc_is_the_whole_surfaces_cut_to_it() -> None:
+    """Over a floor the whole surface's grid is millions of points: ``within`` builds only
+    the part round the target, and it is exactly the whole grid cut to that disc."""
+    view = DepthView(np.full((48, 64), 1.0), 50.0, 50.0, 31.5, 23.5, np.eye(4))
+    surface = ObstacleBox((0.1, -0.2, 1.2), (1.6, 1.2, 0.1), 0.4, "turned slab")
+    centre, radius = np.array([0.5, 0.1]), 0.35
+    whole = view.unknown_above(surface, 0.1)
+    cut = whole[np.linalg.norm(whole[:, :2] - centre, axis=1) <= radius]
+    near = view.unknown_above(surface, 0.1, within=(centre, radius))
+    assert 0 < len(near) < len(whole)
+    np.testing.assert_allclose(np.unique(np.round(near, 6), axis=0),
+                               np.unique(np.round(cut, 6), axis=0), atol=1e-9)
