@@ -96,6 +96,10 @@ MAX_REACH = 0.62  # m, arm mount to target beyond which the base moves closer to
 MATCH_RADIUS = 0.2  # m: a detection this near the target's last position is the target
 SETTLE_S = 0.2
 GRIPPER_CLOSE_S = 0.8
+# (back, left) base moves in metres tried after a place whose stow collides, nearest first
+STOW_CLEAR_MOVES = tuple(sorted(((b, l) for b in (0.3, 0.45, 0.6)
+                                 for l in (0.0, 0.15, -0.15, 0.3, -0.3)),
+                                key=lambda move: (math.hypot(*move), abs(move[1]))))
 RELEASE_EASE_S = 0.5  # s to bring the finger command up to their opening before letting go
 CARRY_RATE_SCALE = 0.4  # base velocity and acceleration limits while carrying
 LINK_RADIUS = 0.07  # m around each arm body's origin, for the carrying footprint
@@ -321,9 +325,9 @@ class Executor:
                     return candidate
         raise SubTaskFailure("no_base_path", "boxed in: no free pose within 0.8 m")
 
-    def _back_off(self, distance: float) -> None:
+    def _back_off(self, distance: float) -> float:
         """Straight back along the heading, as far as ``distance`` where the base stays
-        free (in 5 cm steps)."""
+        free (in 5 cm steps); the distance moved."""
         pose = self.base_pose()
         c, s = math.cos(pose[2]), math.sin(pose[2])
         base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
@@ -331,7 +335,28 @@ class Executor:
             back = pose - np.array([c, s, 0.0]) * 0.05 * k
             if base_only.segment_free(pose, back):
                 self._straight_base(back)
-                return
+                return 0.05 * k
+        return 0.0
+
+    def _back_off_to_stow(self) -> tuple[float, float]:
+        """Move the base straight off (back, and sideways where that is not enough) to the
+        nearest of ``STOW_CLEAR_MOVES`` that the base reaches free and where the stow posture
+        clears the furniture; the (back, left) metres moved. Backing 0.3 m straight off the
+        desk, the stowed arm still met a wall at its side, and the blind joint-space stow
+        that ``_recover`` then falls back to swept a placed pencil cup off the desk."""
+        pose = self.base_pose()
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
+        for back, left in STOW_CLEAR_MOVES:
+            goal = pose + np.array([-back * c - left * s, -back * s + left * c, 0.0])
+            if not base_only.segment_free(pose, goal):
+                continue
+            scene = place_scene(RobotPlacement.mobile(*goal, 0.5), self.known,
+                                np.zeros((0, 3)), np.zeros(3))
+            if scene.config_free(scene.full_q(STOW, 0.1)):
+                self._straight_base(goal)
+                return back, left
+        return self._back_off(STOW_CLEAR_MOVES[0][0]), 0.0  # as far back as is free
 
     def _straight_base(self, goal: np.ndarray) -> None:
         """A short straight base move (backing off), timed by TOPPRA."""
@@ -915,8 +940,9 @@ class Executor:
         if stow:
             self._run_segment(stow[0])
         else:  # the stow posture collides here: back the base off, then stow
-            self._back_off(0.3)
-            self._event("stow_after_backing_off", object=name)
+            back, left = self._back_off_to_stow()
+            self._event("stow_after_backing_off", object=name, back=round(back, 2),
+                        left=round(left, 2))
             self._recover()
         self._advance(0.5)
 

@@ -318,3 +318,52 @@ def test_carry_planner_holds_the_object_over_a_table_but_not_over_a_counter():
         assert planner.pose_free(pose) is free
         assert not BasePlanner(grid, Footprint(-0.30, 0.75, -0.25, 0.25)).pose_free(pose)
     assert ROBOT_FOOTPRINT.y_min < -0.25  # the stowed arm is not part of the carry footprint
+
+
+def test_after_a_place_by_a_wall_the_base_moves_sideways_until_the_stow_clears_it(tmp_path):
+    """build_workspace seed 0 places the pencil cup with the base facing along the desk's
+    edge and the east wall at its right: stowing collides there and still does after backing
+    0.3 m straight off (the stowed arm folds to the right), so the base also moves left."""
+    import systems.executor as executor_module
+    from planning.robot_model import RobotPlacement
+    from pydrake.systems.analysis import ApplySimulatorConfig
+    from systems.manipulation import place_scene
+    from systems.perception_system import label_categories, make_backend
+    from systems.run_directory import RunDirectory
+
+    source = SCENARIOS / "build_workspace.yaml"
+    scenario = load_scenario(source, scenario_text="{random_seed: 0, output: {replay: false}}")
+    station = build_station(scenario, resolve_layout(scenario, str(source)), frame_sink=None)
+    simulator = Simulator(station.diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    simulator.Initialize()
+    executor = executor_module.Executor(
+        scenario, station, simulator, RunDirectory(tmp_path / "run"),
+        make_backend(scenario.perception, label_categories(station.labels), source=str(source)))
+
+    def stow_free(pose) -> bool:
+        scene = place_scene(RobotPlacement.mobile(*pose, 0.5), executor.known,
+                            np.zeros((0, 3)), np.zeros(3))
+        return scene.config_free(scene.full_q(executor_module.STOW, 0.1))
+
+    place_pose = np.array([2.325, -0.025, 7.658])  # where that run placed the pencil cup
+    context = executor._plant_context()
+    base = station.robot.base
+    q = executor.plant.GetPositions(context, base)
+    q[:3] = place_pose
+    executor.plant.SetPositions(context, base, q)
+    forward = executor_module.STOW.copy()
+    forward[0] = 0.0  # the stowed arm turned to the front, clear of the wall
+    arm = executor.plant.GetPositions(context, station.robot.arm)
+    arm[:7] = forward
+    executor.plant.SetPositions(context, station.robot.arm, arm)
+    executor._command(base=hold(place_pose), arm=hold(forward))
+    executor._advance(0.6)  # the base settles within about 0.1 m of the pose it was put at
+    pose = executor.base_pose()
+    heading = np.array([math.cos(pose[2]), math.sin(pose[2]), 0.0])
+    assert not stow_free(pose) and not stow_free(pose - 0.3 * heading)
+    back, left = executor._back_off_to_stow()
+    assert back >= 0.3 and left != 0.0
+    assert stow_free(executor.base_pose())
+    moved = executor.base_pose()[:2] - pose[:2]
+    assert np.linalg.norm(moved) == pytest.approx(math.hypot(back, left), abs=0.03)
