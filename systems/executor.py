@@ -56,6 +56,7 @@ from planning.navigation import (
 )
 from planning.obstacles import DepthView
 from planning.robot_model import RobotPlacement, base_limits
+from planning.scene import PlanningScene
 from planning.timing import TimingConfig, time_parametrize
 from systems.cameras import CameraFrame, camera_intrinsics
 from systems.commands import hold, ramp, shifted
@@ -349,11 +350,7 @@ class Executor:
         base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
         for back, left in STOW_CLEAR_MOVES:
             goal = pose + np.array([-back * c - left * s, -back * s + left * c, 0.0])
-            if not base_only.segment_free(pose, goal):
-                continue
-            scene = place_scene(RobotPlacement.mobile(*goal, 0.5), self.known,
-                                np.zeros((0, 3)), np.zeros(3))
-            if scene.config_free(scene.full_q(STOW, 0.1)):
+            if base_only.segment_free(pose, goal) and self._stow_free(goal):
                 self._straight_base(goal)
                 return back, left
         return self._back_off(STOW_CLEAR_MOVES[0][0]), 0.0  # as far back as is free
@@ -650,10 +647,13 @@ class Executor:
         self._gripper(0.1, 0.4)
         if np.max(np.abs(self.arm_q() - STOW)) < 0.05:
             return
-        x, y, yaw = self.base_pose()
-        scene = place_scene(RobotPlacement.mobile(x, y, yaw, 0.5), self.known, np.zeros((0, 3)),
-                            np.zeros(3))
-        plan = plan_stow(scene, self.arm_q(), 0.1, STOW, self._arm_limits(scene), self.rng)
+        plan = self._plan_stow()
+        if isinstance(plan, PlanningFailure) and not self._stow_free(self.base_pose()):
+            # The stow posture itself collides here (a wall beside a goal top): move off
+            # first, as after a place; the blind ramp below turned the base 31 degrees.
+            back, left = self._back_off_to_stow()
+            self._event("stow_after_backing_off", back=round(back, 2), left=round(left, 2))
+            plan = self._plan_stow()
         if isinstance(plan, PlanningFailure):  # straight back in joint space, slowly
             self._command(arm=ramp(self.arm_q(), STOW, self.now, 4.0))
             self._advance(4.2)
@@ -662,6 +662,19 @@ class Executor:
         for segment in plan.segments:
             self._run_segment(segment)
         self._event("recover", stow="planned")
+
+    def _stow_scene(self, pose: np.ndarray) -> PlanningScene:
+        return place_scene(RobotPlacement.mobile(*pose[:3], 0.5), self.known, np.zeros((0, 3)),
+                           np.zeros(3))
+
+    def _stow_free(self, pose: np.ndarray) -> bool:
+        """Whether the stow posture clears the furniture with the base at ``pose``."""
+        scene = self._stow_scene(pose)
+        return scene.config_free(scene.full_q(STOW, 0.1))
+
+    def _plan_stow(self) -> ArmPlan | PlanningFailure:
+        scene = self._stow_scene(self.base_pose())
+        return plan_stow(scene, self.arm_q(), 0.1, STOW, self._arm_limits(scene), self.rng)
 
     def _arm_limits(self, scene):
         return scene.limits.scaled(self.velocity_scale)
