@@ -99,8 +99,12 @@ class GraspConfig:
     weight_approach: float = 0.6
     weight_centre: float = 4.0  # per metre from the object's centre axis
     weight_support: float = 0.3
-    # How far along the approach the pads cover the object, up to ``full_coverage``: a
-    # friction hold on a low object (a pen's barrel) needs the pads past its widest line.
+    # How far along the approach the pads cover a thin run (under ``thin_width``) of a low
+    # object (under ``flat_height``), up to ``full_coverage``: a friction hold on a pen's
+    # barrel needs the pads past its widest line. Elsewhere every candidate gets the full
+    # term: rewarding depth everywhere put the fingertips over a 16 mm tealight 1 mm above
+    # the table (2-4 mm before), and 3 of 4 tealight runs then lost it at the grasp or the
+    # place (none of 3 before).
     weight_coverage: float = 0.8
     full_coverage: float = 0.03  # m
 
@@ -497,6 +501,10 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     antipodal = np.array([r[4] for r in rows])
     support = np.minimum(1.0, np.array([r[5] for r in rows]) / 20.0)
     coverage = np.minimum(1.0, np.array([r[8] for r in rows]) / config.full_coverage)
+    if thin_depth is None:  # coverage counts only for thin runs of a low object (see below)
+        coverage = np.ones(len(rows))
+    else:
+        coverage = np.where(hi - lo < config.thin_width, coverage, 1.0)
     Rb = R[b]
     tcp = origin[b] + 0.5 * (lo + hi)[:, None] * Rb[:, :, 1] - s[:, None] * Rb[:, :, 2]
     off_axis = np.linalg.norm((tcp - centroid)[:, :2], axis=1)

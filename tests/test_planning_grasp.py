@@ -154,3 +154,15 @@ def test_a_pen_lying_down_is_pinched_with_the_pads_past_its_barrels_widest_line(
     assert best.approach[2] < -0.95
     assert TABLE_TOP + 0.001 <= fingertips <= TABLE_TOP + 0.35 * height, (fingertips - TABLE_TOP,
                                                                          height)
+
+
+def test_pad_coverage_changes_nothing_but_thin_runs_of_low_objects() -> None:
+    """A tealight (16 mm high, 38 mm across) and a mug get the same grasps with the
+    coverage term as without it."""
+    for category, variant in (("candle", 2), ("mug", 0)):
+        cloud = view_cloud(posed_mesh(category, variant), VIEWPOINT)
+        plans = [plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE],
+                             support_z=TABLE_TOP, config=GraspConfig(weight_coverage=w))
+                 for w in (0.0, 0.8)]
+        poses = [[g.pose.GetAsMatrix4() for g in plan.grasps] for plan in plans]
+        np.testing.assert_allclose(poses[0], poses[1])
