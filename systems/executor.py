@@ -51,6 +51,7 @@ from planning.navigation import (
     ROBOT_FOOTPRINT,
     BasePlanner,
     base_trajectory_free,
+    clear_pose,
     Footprint,
     time_base_path,
 )
@@ -308,23 +309,18 @@ class Executor:
 
     def _get_clear(self, planner: BasePlanner) -> np.ndarray:
         """Step straight away from furniture until ``planner``'s footprint is free here (after
-        a place, the stowed arm's part of the footprint can overlap the furniture); the free
-        pose stepped to, to plan from."""
-        pose = self.base_pose()
-        c, s = math.cos(pose[2]), math.sin(pose[2])
+        a place, the stowed arm's part of the footprint can overlap the furniture), to a pose
+        with a path back to the start where there is one; the free pose stepped to, to plan
+        from."""
         base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
-        for k in range(1, 17):
-            for u, v in ((-1, 0), (0, 1), (-0.7, 0.7), (0, -1), (-0.7, -0.7), (1, 0)):
-                step = 0.05 * k * np.array([c * u - s * v, s * u + c * v, 0.0])
-                candidate = pose + step
-                if (planner.pose_free(candidate) and planner.state_free(candidate)
-                        and base_only.segment_free(pose, candidate)):
-                    self._event("get_clear", to=[round(float(x), 3) for x in candidate])
-                    self._straight_base(candidate)
-                    # the free pose it was sent to: where the base stopped, a few mm off,
-                    # may still touch the obstacle on the planner's grid
-                    return candidate
-        raise SubTaskFailure("no_base_path", "boxed in: no free pose within 0.8 m")
+        candidate = clear_pose(planner, base_only, self.base_pose(), reference=self.home)
+        if candidate is None:
+            raise SubTaskFailure("no_base_path", "boxed in: no free pose within 0.8 m")
+        self._event("get_clear", to=[round(float(x), 3) for x in candidate])
+        self._straight_base(candidate)
+        # the free pose it was sent to: where the base stopped, a few mm off, may still
+        # touch the obstacle on the planner's grid
+        return candidate
 
     def _back_off(self, distance: float) -> float:
         """Straight back along the heading, as far as ``distance`` where the base stays

@@ -126,3 +126,27 @@ def test_footprint_covers_the_stowed_arm() -> None:
         x, y = X.translation()[:2]
         assert footprint.x_min <= x - reach[0] and x + reach[0] <= footprint.x_max, geometry
         assert footprint.y_min <= y - reach[1] and y + reach[1] <= footprint.y_max, geometry
+
+
+def test_getting_clear_prefers_a_free_pose_with_a_way_out_to_the_nearer_dead_end() -> None:
+    """The robot stands in a gap the base alone fits through but its whole footprint does
+    not; behind the gap lies a closed pocket. Stepping back reaches the pocket first, but no
+    path leaves it; with the start as reference the pose in the open room is chosen."""
+    from planning.navigation import Footprint, clear_pose
+
+    walls = [ObstacleBox((0.0, 0.325, 0.5), (0.1, 0.25, 1.0)),  # the gap's two sides
+             ObstacleBox((0.0, -0.325, 0.5), (0.1, 0.25, 1.0)),
+             ObstacleBox((-0.85, 0.0, 0.5), (0.1, 0.9, 1.0)),   # the pocket behind it
+             ObstacleBox((-0.4, 0.4, 0.5), (0.9, 0.1, 1.0)),
+             ObstacleBox((-0.4, -0.4, 0.5), (0.9, 0.1, 1.0))]
+    grid = OccupancyGrid.from_boxes(ROOM + walls, (-2.0, -2.0, 2.0, 2.0), 0.05)
+    planner = BasePlanner(grid, Footprint(-0.2, 0.2, -0.2, 0.2))
+    mover = BasePlanner(grid, Footprint(-0.05, 0.05, -0.05, 0.05))
+    here, home = np.array([0.0, 0.0, 0.0]), np.array([1.5, 0.0, 0.0])
+    assert not planner.pose_free(here) and mover.pose_free(here)
+    nearest = clear_pose(planner, mover, here)
+    assert nearest is not None and nearest[0] < -0.3  # into the pocket
+    assert isinstance(planner.plan(nearest, home), PlanningFailure)
+    connected = clear_pose(planner, mover, here, reference=home)
+    assert connected is not None and connected[0] > 0.3  # out into the room
+    assert not isinstance(planner.plan(connected, home), PlanningFailure)
