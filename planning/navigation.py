@@ -18,6 +18,7 @@ the base's heading.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 import time
 from collections.abc import Sequence
@@ -496,24 +497,28 @@ def base_trajectory_free(planner: BasePlanner, timed: TimedTrajectory,
 # Directions (forward, left) in the robot's frame, tried at each distance by ``clear_pose``:
 # back first, then sideways, forward last.
 CLEAR_DIRECTIONS = ((-1.0, 0.0), (0.0, 1.0), (-0.7, 0.7), (0.0, -1.0), (-0.7, -0.7), (1.0, 0.0))
+# ... each at the heading it has, then turned (radians): the stowed arm makes the footprint
+# lopsided, and turned the same spot can be free and connected.
+CLEAR_TURNS = (0.0, math.pi / 4, -math.pi / 4, math.pi / 2, -math.pi / 2, math.pi)
 
 
 def clear_pose(planner: BasePlanner, mover: BasePlanner, pose: Sequence[float],
                reference: Sequence[float] | None = None, step: float = 0.05,
                steps: int = 16) -> np.ndarray | None:
-    """The nearest pose (in ``step`` rings up to ``steps`` of them, ``CLEAR_DIRECTIONS`` at
-    each) that is free for ``planner`` and reached from ``pose`` in a straight line free for
-    ``mover`` (the base alone), for a robot whose footprint overlaps furniture where it
-    stands (after a place the stowed arm's part can). With ``reference`` (where the robot
-    started) the pose must also have a path there: the nearest free pose can be a pocket
-    between a desk, a shelf and a wall that no path leaves. Falls back to the nearest free
-    pose when none is connected; None when none is free."""
+    """The nearest pose (in ``step`` rings up to ``steps`` of them, ``CLEAR_DIRECTIONS`` and
+    ``CLEAR_TURNS`` at each) that is free for ``planner`` and reached from ``pose`` in a
+    straight line free for ``mover`` (the base alone), for a robot whose footprint overlaps
+    furniture where it stands (after a place the stowed arm's part can). With ``reference``
+    (where the robot started) the pose must also have a path there: the nearest free pose
+    can be a pocket between a desk, a shelf and a wall that no path leaves. Falls back to
+    the nearest free pose when none is connected; None when none is free."""
     pose = np.asarray(pose, dtype=float)
     c, s = math.cos(pose[2]), math.sin(pose[2])
     first = None
     for k in range(1, steps + 1):
-        for u, v in CLEAR_DIRECTIONS:
-            candidate = pose + step * k * np.array([c * u - s * v, s * u + c * v, 0.0])
+        for (u, v), turn in itertools.product(CLEAR_DIRECTIONS, CLEAR_TURNS):
+            candidate = pose + np.array([step * k * (c * u - s * v),
+                                         step * k * (s * u + c * v), turn])
             if not (planner.pose_free(candidate) and planner.state_free(candidate)
                     and mover.segment_free(pose, candidate)):
                 continue
