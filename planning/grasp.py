@@ -501,7 +501,7 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     antipodal = np.array([r[4] for r in rows])
     support = np.minimum(1.0, np.array([r[5] for r in rows]) / 20.0)
     coverage = np.minimum(1.0, np.array([r[8] for r in rows]) / config.full_coverage)
-    if thin_depth is None:  # coverage counts only for thin runs of a low object (see below)
+    if thin_depth is None:  # coverage counts only for thin runs of a low object (see config)
         coverage = np.ones(len(rows))
     else:
         coverage = np.where(hi - lo < config.thin_width, coverage, 1.0)
