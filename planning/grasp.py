@@ -500,11 +500,10 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     hi = np.array([r[3] for r in rows])
     antipodal = np.array([r[4] for r in rows])
     support = np.minimum(1.0, np.array([r[5] for r in rows]) / 20.0)
-    coverage = np.minimum(1.0, np.array([r[8] for r in rows]) / config.full_coverage)
-    if thin_depth is None:  # coverage counts only for thin runs of a low object (see config)
-        coverage = np.ones(len(rows))
-    else:
-        coverage = np.where(hi - lo < config.thin_width, coverage, 1.0)
+    coverage = np.ones(len(rows))  # counted only for thin runs of a low object (see config)
+    if thin_depth is not None:
+        reach = np.minimum(1.0, np.array([r[8] for r in rows]) / config.full_coverage)
+        coverage = np.where(hi - lo < config.thin_width, reach, 1.0)
     Rb = R[b]
     tcp = origin[b] + 0.5 * (lo + hi)[:, None] * Rb[:, :, 1] - s[:, None] * Rb[:, :, 2]
     off_axis = np.linalg.norm((tcp - centroid)[:, :2], axis=1)

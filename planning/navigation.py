@@ -502,6 +502,14 @@ CLEAR_DIRECTIONS = ((-1.0, 0.0), (0.0, 1.0), (-0.7, 0.7), (0.0, -1.0), (-0.7, -0
 CLEAR_TURNS = (0.0, math.pi / 4, -math.pi / 4, math.pi / 2, -math.pi / 2, math.pi)
 
 
+def moved_pose(pose: Sequence[float], forward: float, left: float,
+               turn: float = 0.0) -> np.ndarray:
+    """``pose`` (x, y, yaw) moved ``forward`` and ``left`` in its own frame, then turned."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.asarray(pose, dtype=float) + np.array([c * forward - s * left,
+                                                     s * forward + c * left, turn])
+
+
 def clear_pose(planner: BasePlanner, mover: BasePlanner, pose: Sequence[float],
                reference: Sequence[float] | None = None, step: float = 0.05,
                steps: int = 16) -> np.ndarray | None:
@@ -513,12 +521,10 @@ def clear_pose(planner: BasePlanner, mover: BasePlanner, pose: Sequence[float],
     can be a pocket between a desk, a shelf and a wall that no path leaves. Falls back to
     the nearest free pose when none is connected; None when none is free."""
     pose = np.asarray(pose, dtype=float)
-    c, s = math.cos(pose[2]), math.sin(pose[2])
     first = None
     for k in range(1, steps + 1):
         for (u, v), turn in itertools.product(CLEAR_DIRECTIONS, CLEAR_TURNS):
-            candidate = pose + np.array([step * k * (c * u - s * v),
-                                         step * k * (s * u + c * v), turn])
+            candidate = moved_pose(pose, step * k * u, step * k * v, turn)
             if not (planner.pose_free(candidate) and planner.state_free(candidate)
                     and mover.segment_free(pose, candidate)):
                 continue

@@ -53,6 +53,7 @@ from planning.navigation import (
     base_trajectory_free,
     clear_pose,
     Footprint,
+    moved_pose,
     time_base_path,
 )
 from planning.obstacles import DepthView
@@ -269,6 +270,11 @@ class Executor:
         self._command(base=shifted_trajectory)
         self._advance(shifted_trajectory.end_time() - self.now + 0.4)
 
+    def _base_alone(self) -> BasePlanner:
+        """The base's own outline, without the stowed arm: for short straight moves away
+        from furniture the arm stands over."""
+        return self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
+
     def _planner(self, x_max: float, y_min: float = ROBOT_FOOTPRINT.y_min) -> BasePlanner:
         """A base planner whose footprint reaches ``x_max`` forward and ``y_min`` right."""
         key = (round(max(ROBOT_FOOTPRINT.x_max, x_max), 2), round(y_min, 2))
@@ -312,8 +318,8 @@ class Executor:
         a place, the stowed arm's part of the footprint can overlap the furniture), to a pose
         with a path back to the start where there is one; the free pose stepped to, to plan
         from."""
-        base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
-        candidate = clear_pose(planner, base_only, self.base_pose(), reference=self.home)
+        candidate = clear_pose(planner, self._base_alone(), self.base_pose(),
+                               reference=self.home)
         if candidate is None:
             raise SubTaskFailure("no_base_path", "boxed in: no free pose within 0.8 m")
         self._event("get_clear", to=[round(float(x), 3) for x in candidate])
@@ -327,7 +333,7 @@ class Executor:
         free (in 5 cm steps); the distance moved."""
         pose = self.base_pose()
         c, s = math.cos(pose[2]), math.sin(pose[2])
-        base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
+        base_only = self._base_alone()
         for k in range(int(round(distance / 0.05)), 0, -1):
             back = pose - np.array([c, s, 0.0]) * 0.05 * k
             if base_only.segment_free(pose, back):
@@ -342,10 +348,9 @@ class Executor:
         desk, the stowed arm still met a wall at its side, and the blind joint-space stow
         that ``_recover`` then falls back to swept a placed pencil cup off the desk."""
         pose = self.base_pose()
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        base_only = self._planner(ROBOT_FOOTPRINT.x_max, -0.25)
+        base_only = self._base_alone()
         for back, left in STOW_CLEAR_MOVES:
-            goal = pose + np.array([-back * c - left * s, -back * s + left * c, 0.0])
+            goal = moved_pose(pose, -back, left)
             if base_only.segment_free(pose, goal) and self._stow_free(goal):
                 self._straight_base(goal)
                 return back, left
