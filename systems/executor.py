@@ -114,6 +114,12 @@ HIGH_GRID_MARGIN = 0.02  # m below the lowest raised part: furniture above it bl
 # side table had the desk in its raised footprint's grid and no place pose on the empty desk.
 GOAL_CLEARANCE = WRIST_BESIDE + HIGH_GRID_MARGIN + 0.02
 SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
+# ... and for objects lower than GraspConfig.flat_height (a phone, a pen, a tealight), ~17 N.
+# A phone pinched on a 5 mm strip of its edges creeps round the pads in a carry (SAP's
+# regularised friction slips a little under any tangential load) until it drops out: 30 N
+# let it turn 19 degrees in 11 s of a smooth swing and drop it at 12 s; 17 N, 3 degrees (5 N:
+# 8.5 degrees, then it dropped). They weigh under 3 N.
+GENTLE_SQUEEZE = 0.007
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
 VIEWPOINT_EXTRA = (0.0, 0.05, 0.1, 0.15, 0.25, 0.35)  # m beyond standoff_distance, where blocked
 VIEWPOINT_ALTERNATIVES = 3  # other viewpoints tried when no base path reaches the first
@@ -213,7 +219,7 @@ class Executor:
 
     def _fingers_hold(self) -> bool:
         """Proprioception, as a real gripper's encoders tell it: with nothing between them
-        the fingers close on to their command (the contact width less 2 x SQUEEZE, or
+        the fingers close on to their command (the contact width less twice the squeeze, or
         zero); an object held, even one that slipped to a narrower part, keeps them apart."""
         commanded = float(self.station.commands.commanded(self._command_context(), "gripper")[0])
         return self._finger_opening() >= commanded + EMPTY_GRIP_MARGIN
@@ -757,7 +763,7 @@ class Executor:
                         approach=[round(float(v), 2) for v in pick.grasp.approach],
                         durations=[round(s.timed.duration, 2) for s in pick.segments])
             with self._phase("execution"):
-                lifted = self._execute_pick(pick, choice.name)
+                lifted = self._execute_pick(pick, choice.name, grip_squeeze(target.height))
             if lifted:
                 break
             grasp_try += 1
@@ -841,17 +847,18 @@ class Executor:
     def _head_tilt(self) -> float:
         return float(self.plant.GetPositions(self._plant_context(), self.station.robot.base)[3])
 
-    def _execute_pick(self, pick: ArmPlan, name: str) -> bool:
-        """Approach, descend, close, lift, carry posture; True when lifted and held."""
+    def _execute_pick(self, pick: ArmPlan, name: str, squeeze: float = SQUEEZE) -> bool:
+        """Approach, descend, close, lift, carry posture; True when lifted and held.
+        ``squeeze``: how far past the contact each finger is commanded."""
         z0 = self.object_pose(name).translation()[2]
         approach, descend, lift = pick.segments
         self._gripper(approach.width, 0.3)
         self._run_segment(approach)
         self._run_segment(descend)
         # Close to a little inside the contact width, not to zero: each finger's PD then
-        # squeezes with ~Kp x SQUEEZE (below its effort limit), and a shifted object meets
+        # squeezes with ~Kp x squeeze (below its effort limit), and a shifted object meets
         # unequal forces that re-centre it; two saturated fingers would let it drift.
-        self._gripper(max(0.0, pick.grasp.width - 2 * SQUEEZE), GRIPPER_CLOSE_S)
+        self._gripper(max(0.0, pick.grasp.width - 2 * squeeze), GRIPPER_CLOSE_S)
         self._advance(0.2)
         self._closed_opening = self._finger_opening()
         attachment = self.station.attachment
@@ -1008,6 +1015,12 @@ class Executor:
         self._event("place_check", object=name, xyz=[round(float(v), 3) for v in body_xyz],
                     inside=inside, resting=resting)
         return inside and resting
+
+
+def grip_squeeze(height: float) -> float:
+    """How far past the contact each finger is commanded on an object ``height`` tall:
+    gently on low ones (see GENTLE_SQUEEZE)."""
+    return GENTLE_SQUEEZE if height < GraspConfig().flat_height else SQUEEZE
 
 
 def _tried_before(grasp: Grasp, target_xyz: np.ndarray,

@@ -71,6 +71,11 @@ class PerceivedTarget:
         c = self.centroid
         return float(np.max(np.linalg.norm(self.object_points[:, :2] - c[:2], axis=1)))
 
+    @property
+    def height(self) -> float:
+        """How far the seen object rises above the top it stands on."""
+        return float(self.object_points[:, 2].max() - self.support.top)
+
 
 @dataclass
 class ArmPlan:

@@ -25,6 +25,7 @@ from systems.manipulation import lever_arm, pad_overlap, rank_for_holding
 from systems.robot import RobotHandles
 from systems.scene_geometry import inside_region, surface_under, top_box
 from systems.station import build_station
+from tests.conftest import tool_configuration
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 DRINK = SCENARIOS / "drink_water.yaml"
@@ -168,6 +169,61 @@ def test_a_grasp_that_slipped_is_not_tried_again_but_its_neighbours_are():
                  0.006, 0.026, 1.0, np.zeros((2, 3)), 1.0)  # same point, from the side
     assert not _tried_before(side, target, failed)
     assert not _tried_before(slipped, target, [])
+
+
+@pytest.mark.slow
+def test_a_thin_phone_pinched_at_its_edges_rides_a_long_smooth_swing():
+    """The compact phone (7.6 mm thick, 0.15 kg) pinched across its width 2.5 mm above the
+    table, lifted and swung smoothly for 14 s (about 0.3 m/s2 at the tool, a carry's
+    accelerations): with the executor's squeeze for low objects it is still held and has
+    turned round the pads by under 10 degrees. With the 30 N squeeze kept for taller
+    objects it turned 19 degrees in 11 s and dropped out at 12 s."""
+    from systems.executor import grip_squeeze
+    from systems.layout import placed_spec
+
+    base = ("{objects: [{name: target, category: phone, variant: 2, seed: 1, surface: table,"
+            " xy: [0.1, 0.0]}], room: {furniture: [{name: table, kind: table, xy: [0.0, 0.0]}]},"
+            " robot: {model: fixed, mount_on: table, base_xy: [-0.45, 0.0]}}")
+    scenario = load_scenario(None, scenario_text=base)
+    station = build_station(scenario, resolve_layout(scenario, "phone"))
+    phone = next(o for o in station.layout.objects if o.name == "target")
+    _, width, height = placed_spec(phone).combined_mesh().extents
+    # pointing down, closing along world y (the phone's width at yaw 0), fingertips (2 cm
+    # beyond the tool frame) 2.5 mm above the table
+    R_WG = RotationMatrix.MakeZRotation(phone.yaw) @ RotationMatrix.MakeXRotation(math.pi) \
+        @ RotationMatrix.MakeZRotation(math.pi)
+    tool = np.array([phone.xyz[0], phone.xyz[1], phone.xyz[2] + 0.0225])
+    q_ready = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.2, 0.0])
+    tight = (3e-4, 0.005)  # m, rad: 3 mm off, the pads close on the phone's upper bevel only
+    q_above = tool_configuration(station, RigidTransform(R_WG, tool + [0, 0, 0.10]), q_ready,
+                                 *tight)
+    q_grasp = tool_configuration(station, RigidTransform(R_WG, tool), q_above, *tight)
+    q_up = tool_configuration(station, RigidTransform(R_WG, tool + [0, 0, 0.15]), q_above, *tight)
+    closed = max(0.0, width - 2 * grip_squeeze(height))
+    knots = [f"{{time: 1.5, arm: {q_above.tolist()}, gripper_width: {width + 0.02}}}",
+             f"{{time: 2.7, arm: {q_grasp.tolist()}}}", f"{{time: 3.2, gripper_width: {closed}}}",
+             f"{{time: 3.7, arm: {q_grasp.tolist()}}}", f"{{time: 5.0, arm: {q_up.tolist()}}}"]
+    swing = 14.0
+    for tau in np.arange(0.1, swing + 1e-6, 0.1):  # shoulder yaw and pitch, sinusoids
+        q = q_up.copy()
+        q[0] += 0.2 * math.sin(2 * math.pi * tau / 4.0)
+        q[1] += 0.06 * math.sin(2 * math.pi * tau / 3.0)
+        knots.append(f"{{time: {5.0 + tau:.2f}, arm: {q.tolist()}}}")
+    end = 5.0 + swing
+    scenario = load_scenario(None, scenario_text=base[:-2] + f", motion: [{', '.join(knots)}]}},"
+                                                             f" simulation_duration: {end}}}")
+    station = build_station(scenario, resolve_layout(scenario, "phone"))
+    simulator = Simulator(station.diagram)
+    simulator.AdvanceTo(end)
+    plant = station.plant
+    context = plant.GetMyContextFromRoot(simulator.get_context())
+    X_WO = plant.EvalBodyPoseInWorld(context, station.object_body("target"))
+    X_GO = plant.GetFrameByName("gripper_tcp", station.robot.arm).CalcPoseInWorld(context) \
+        .inverse() @ X_WO
+    assert X_WO.translation()[2] - phone.xyz[2] > 0.1, "the phone dropped"
+    # turned round the pads: the phone's up axis against the tool's -z (pointing up)
+    tilt = math.degrees(math.acos(np.clip(-X_GO.rotation().matrix()[2, 2], -1.0, 1.0)))
+    assert tilt < 10.0, f"the phone turned {tilt:.1f} degrees in the fingers"
 
 
 def test_goal_region_and_support_lookup():

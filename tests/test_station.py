@@ -8,8 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.solvers import Solve
 from pydrake.systems.analysis import Simulator
 
 from systems import load_scenario
@@ -17,7 +15,7 @@ from systems.cameras import CameraFrame
 from systems.layout import resolve_layout
 from systems.run_directory import LABEL_EMPTY
 from systems.station import build_station
-from tests.conftest import REPO, SCENARIOS
+from tests.conftest import REPO, SCENARIOS, tool_configuration
 
 SMOKE = REPO / "scenarios" / "smoke.yaml"
 
@@ -87,21 +85,6 @@ def test_robot_tracks_commanded_base_and_arm_pose() -> None:
     np.testing.assert_allclose(q[7:], [0.02, 0.02], atol=0.002)
 
 
-def _grasp_configuration(station, X_WG: RigidTransform, q_seed: np.ndarray) -> np.ndarray:
-    plant = station.plant
-    context = plant.CreateDefaultContext()
-    ik = InverseKinematics(plant, context, with_joint_limits=True)
-    tcp = plant.GetFrameByName("gripper_tcp", station.robot.arm)
-    ik.AddPositionConstraint(tcp, [0, 0, 0], plant.world_frame(), X_WG.translation() - 0.003,
-                             X_WG.translation() + 0.003)
-    ik.AddOrientationConstraint(tcp, RotationMatrix(), plant.world_frame(), X_WG.rotation(), 0.02)
-    q0 = plant.GetPositions(context).copy()
-    q0[:7] = q_seed
-    result = Solve(ik.prog(), q0)
-    assert result.is_success(), "IK failed for the test grasp"
-    return result.GetSolution(ik.q())[:7]
-
-
 def test_gripper_closes_on_a_box_and_holds_it_while_lifting() -> None:
     """Fixed-base arm on a table; a box in front of it is grasped from above and lifted."""
     base = (
@@ -117,8 +100,8 @@ def test_gripper_closes_on_a_box_and_holds_it_while_lifting() -> None:
     R_WG = RotationMatrix.MakeXRotation(math.pi) @ RotationMatrix.MakeZRotation(math.pi)
     center = np.array([box.xyz[0], box.xyz[1], box.xyz[2] + box.height - 0.03])
     seed = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.2, 0.0])  # arm reaching forward
-    q_pre = _grasp_configuration(station, RigidTransform(R_WG, center + [0, 0, 0.10]), seed)
-    q_grasp = _grasp_configuration(station, RigidTransform(R_WG, center), q_pre)
+    q_pre = tool_configuration(station, RigidTransform(R_WG, center + [0, 0, 0.10]), seed)
+    q_grasp = tool_configuration(station, RigidTransform(R_WG, center), q_pre)
     motion = (
         f"{{time: 1.5, arm: {q_pre.tolist()}, gripper_width: 0.11}},"
         f"{{time: 2.5, arm: {q_grasp.tolist()}}},"
