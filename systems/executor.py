@@ -126,6 +126,7 @@ VIEWPOINT_ALTERNATIVES = 3  # other viewpoints tried when no base path reaches t
 SEARCH_VIEW_WIDTH = 1.0  # m of a surface the head camera takes in from the viewing distance
 TRIED_GRASP_DISTANCE = 0.02  # m: a grasp this near one that slipped counts as the same
 EMPTY_GRIP_MARGIN = 0.003  # m: fingers this near their closed command hold nothing
+HELD_DRIFT = 0.1  # m the object's origin may move off the tool (it may pivot) and be held
 
 
 @dataclass
@@ -861,22 +862,20 @@ class Executor:
         self._gripper(max(0.0, pick.grasp.width - 2 * squeeze), GRIPPER_CLOSE_S)
         self._advance(0.2)
         self._closed_opening = self._finger_opening()
+        closed_at = float(np.linalg.norm(self.object_pose(name).translation() - self._tcp_position()))
         attachment = self.station.attachment
         if attachment is not None:
-            tcp = self._tcp_position()
-            distance = float(np.linalg.norm(self.object_pose(name).translation() - tcp))
-            if distance <= ATTACH_DISTANCE:
+            if closed_at <= ATTACH_DISTANCE:
                 attach(self.plant, self._plant_context(), attachment,
                        self.station.object_body(name), name)
-            self._event("attach", object=name, distance=round(distance, 3),
+            self._event("attach", object=name, distance=round(closed_at, 3),
                         attached=attachment.attached == name)
         self._run_segment(lift)
         rise = self.object_pose(name).translation()[2] - z0
         self._advance(self.config.hold_seconds)
         rise_after = self.object_pose(name).translation()[2] - z0
         near = float(np.linalg.norm(self.object_pose(name).translation() - self._tcp_position()))
-        ok = bool(rise >= self.config.lift_check and rise_after >= self.config.lift_check
-                  and near < 0.25)
+        ok = lifted_and_held(rise, rise_after, closed_at, near, self.config.lift_check)
         self._event("grasp_check", object=name, lifted=round(float(rise), 3),
                     after_hold=round(float(rise_after), 3), distance_to_gripper=round(near, 3),
                     ok=ok)
@@ -1015,6 +1014,17 @@ class Executor:
         self._event("place_check", object=name, xyz=[round(float(v), 3) for v in body_xyz],
                     inside=inside, resting=resting)
         return inside and resting
+
+
+def lifted_and_held(rise: float, rise_after_hold: float, closed_at: float, after_hold: float,
+                    lift_check: float) -> bool:
+    """Lifted ``lift_check`` and still so after the hold, and the object's origin (its
+    bottom centre) still within ``HELD_DRIFT`` of where it was from the tool when the
+    fingers closed (``closed_at``, ``after_hold``: distances). A fixed bound on that
+    distance (0.25 m once) failed a taper candle lifted by its top, 0.27 m above its
+    holder's foot."""
+    return bool(rise >= lift_check and rise_after_hold >= lift_check
+                and after_hold < closed_at + HELD_DRIFT)
 
 
 def grip_squeeze(height: float) -> float:

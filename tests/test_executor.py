@@ -18,7 +18,7 @@ from planning.obstacles import ObstacleBox
 from systems import ScenarioError, load_scenario
 from systems.commands import RobotCommandSource, hold, ramp
 from systems.episode import run_episode
-from systems.executor import Candidate, _nearest, _spare_first, _tried_before
+from systems.executor import Candidate, _nearest, _spare_first, _tried_before, lifted_and_held
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
 from systems.manipulation import lever_arm, pad_overlap, rank_for_holding
@@ -169,6 +169,17 @@ def test_a_grasp_that_slipped_is_not_tried_again_but_its_neighbours_are():
                  0.006, 0.026, 1.0, np.zeros((2, 3)), 1.0)  # same point, from the side
     assert not _tried_before(side, target, failed)
     assert not _tried_before(slipped, target, [])
+
+
+def test_an_object_lifted_by_its_top_far_from_its_origin_counts_as_held():
+    """build_workspace seed 8 lifted a taper candle 12 cm by the top of its wax: its origin
+    (the holder's foot) stayed 0.27 m from the tool, and a fixed 0.25 m bound failed it."""
+    assert lifted_and_held(0.118, 0.118, closed_at=0.268, after_hold=0.273, lift_check=0.1)
+    assert lifted_and_held(0.118, 0.117, closed_at=0.02, after_hold=0.05, lift_check=0.1)
+    # flung up and away, or left behind on the way up
+    assert not lifted_and_held(0.15, 0.12, closed_at=0.02, after_hold=0.4, lift_check=0.1)
+    assert not lifted_and_held(0.118, 0.0, closed_at=0.268, after_hold=0.3, lift_check=0.1)
+    assert not lifted_and_held(0.05, 0.05, closed_at=0.02, after_hold=0.02, lift_check=0.1)
 
 
 @pytest.mark.slow
