@@ -107,6 +107,13 @@ class GraspConfig:
     # place (none of 3 before).
     weight_coverage: float = 0.8
     full_coverage: float = 0.03  # m
+    # Slabs, objects lower than this (a phone or a tablet lying down), get the depth with the
+    # fingertips ``flat_tip_gap`` above the support for runs of any width, not only thin ones:
+    # from the usual seed depths the fingertips over a 7.6 mm phone end 2 mm below its top
+    # face, the pads pinch its upper bevel only, and a quarter of the best grasps offered
+    # were such (in the sweeps thin phones were lifted and held in 11 of 38 attempts, those
+    # from 14 mm up in 32 of 32).
+    slab_height: float = 0.012  # m
 
 
 @dataclass
@@ -235,7 +242,8 @@ def plan_grasps(
     # ``flat_tip_gap`` above the support hold it on their faces.
     candidates = _geometric_candidates(points, normals, centroid, approaches, config, gripper,
                                        rng, towards, furniture, view, hidden,
-                                       thin_depth=flat_depth)
+                                       thin_depth=flat_depth,
+                                       is_slab=height < config.slab_height)
     if not candidates and flat_depth is not None:  # only then: where both exist the others hold better
         candidates = _geometric_candidates(points, normals, centroid, approaches,
                                            replace(config, seed_depths=()), gripper, rng,
@@ -427,11 +435,11 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
                           towards: np.ndarray, furniture: Sequence[ObstacleBox],
                           viewpoint: np.ndarray | None = None,
                           hidden: float = 0.0, flat_depth: float | None = None,
-                          thin_depth: float | None = None) -> list[Grasp]:
+                          thin_depth: float | None = None, is_slab: bool = False) -> list[Grasp]:
     """Antipodal candidates clear of furniture, best score first, near-duplicates dropped.
     ``flat_depth``: the extra seed depth of a flat object (``GraspConfig.flat_height``), with
     the lenient edge test; ``thin_depth``: the same depth for runs thinner than
-    ``thin_width`` only, with the usual tests."""
+    ``thin_width`` only (of any width when ``is_slab``), with the usual tests."""
     seeds = rng.choice(len(points), size=min(config.num_seeds, len(points)), replace=False)
     n = normals[seeds]  # (S, 3)
     y = n[:, None, :] - np.einsum("sk,ak->sa", n, approaches)[:, :, None] * approaches[None]
@@ -469,7 +477,7 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     # (seed depth, edge-test config, widest run kept)
     depths = [(s, config, max_width) for s in config.seed_depths]
     if thin_depth is not None:
-        depths.append((thin_depth, config, config.thin_width))
+        depths.append((thin_depth, config, max_width if is_slab else config.thin_width))
     if flat_depth is not None:
         depths.append((flat_depth, replace(config, facing_cos=config.flat_facing_cos,
                                            along_face_sin=config.flat_along_face_sin),

@@ -139,6 +139,22 @@ def test_a_phone_seen_edge_on_is_grasped_across_its_width_with_the_pads_down_its
         assert TABLE_TOP + 0.001 <= fingertips <= TABLE_TOP + 0.004
 
 
+@pytest.mark.parametrize("variant,yaw,seed", [(0, 0.0, 1), (0, 0.0, 2), (1, -2.55, 2), (2, 2.0, 1)])
+def test_a_thin_phone_gets_grasps_with_the_pads_down_its_sides(variant: int, yaw: float,
+                                                               seed: int) -> None:
+    """Phones 7.4-8 mm thick in the poses where the top-face seeds alone gave the fingertips
+    no lower than 2 mm under the top face (the pads on the upper bevel): one of the grasps
+    returned now has them within 4 mm of the table."""
+    mesh = posed_mesh("phone", variant, yaw=yaw, seed=seed)
+    cloud = view_cloud(mesh, VIEWPOINT)
+    plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP,
+                       config=GraspConfig(max_grasps=8), rng=np.random.default_rng(seed))
+    assert isinstance(plan, GraspPlan), plan
+    fingertips = [g.pose.translation()[2] - 0.02 for g in plan.grasps if g.approach[2] < -0.95]
+    assert fingertips and TABLE_TOP + 0.001 <= min(fingertips) <= TABLE_TOP + 0.004, \
+        [round(1000 * (f - TABLE_TOP), 1) for f in fingertips]
+
+
 @pytest.mark.parametrize("variant", [0, 1, 4])  # ballpoint, pencil, gel pen
 def test_a_pen_lying_down_is_pinched_with_the_pads_past_its_barrels_widest_line(
         variant: int) -> None:
