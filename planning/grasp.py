@@ -83,6 +83,10 @@ class GraspConfig:
     finger_margin: float = 0.001  # m, pads vs furniture (table tops: flat objects need it low)
     palm_margin: float = 0.006  # m, palm and wrist vs furniture
     max_checked: int = 300  # candidates collision-checked, best first
+    # ... and up to this many while fewer than ``max_grasps`` are free: on a teacup most of
+    # the best-scored candidates pinch its wall with a pad inside its (solid) hull, and the
+    # first 300 held 0-8 free grasps (build_workspace seed 16: none, 16 in the first 1200).
+    max_checked_scarce: int = 1200
     # ... but at most this many in a row from one approach direction: the top-scored
     # approach (from above) must not use up the budget where only a level grasp is free.
     per_approach_block: int = 25
@@ -260,8 +264,12 @@ def plan_grasps(
                np.array([float(np.linalg.norm(box.half)) for box in furniture]))
     hulls: dict = {}  # local hulls by 2 cm cell of the tool position
     free: list[Grasp] = []
+    checked = 0
     for grasp in _interleave_approaches(candidates, config.per_approach_block)[
-            : config.max_checked]:
+            : max(config.max_checked, config.max_checked_scarce)]:
+        if checked >= config.max_checked and len(free) >= config.max_grasps:
+            break
+        checked += 1
         if _gripper_free(grasp, points, solid, scene_points, tree, furniture, spheres, hulls,
                          config, gripper):
             free.append(grasp)
@@ -273,7 +281,7 @@ def plan_grasps(
     seconds = {"geometry": t_geometry - started, "collision": t_collision - t_geometry}
     if not free:
         reason = ("no antipodal candidate fits the gripper" if not candidates else
-                  f"all {min(len(candidates), config.max_checked)} candidates collide")
+                  f"all {checked} candidates collide")
         return PlanningFailure("no_grasp", f"{reason} ({len(points)} object points)")
     if scene is None:
         counts["reachable"] = len(free)

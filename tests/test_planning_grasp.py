@@ -155,6 +155,20 @@ def test_a_thin_phone_gets_grasps_with_the_pads_down_its_sides(variant: int, yaw
         [round(1000 * (f - TABLE_TOP), 1) for f in fingertips]
 
 
+def test_a_teacup_whose_best_candidates_pinch_its_wall_still_gets_enough_grasps() -> None:
+    """Most of a teacup's best-scored candidates pinch its wall with one pad inside the cup,
+    where its convex hull (the solid it collides as) stands: the first 300 checked held 2
+    and 3 free grasps here. Checking goes on until as many as asked for are free, and they
+    include grasps across its body."""
+    for yaw in (0.0, -2.55):
+        cloud = view_cloud(posed_mesh("cup", 3, yaw=yaw), VIEWPOINT)
+        plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE],
+                           support_z=TABLE_TOP, config=GraspConfig(max_grasps=8))
+        assert isinstance(plan, GraspPlan), plan
+        assert len(plan.grasps) == 8
+        assert max(g.width for g in plan.grasps) > 0.05
+
+
 @pytest.mark.parametrize("variant", [0, 1, 4])  # ballpoint, pencil, gel pen
 def test_a_pen_lying_down_is_pinched_with_the_pads_past_its_barrels_widest_line(
         variant: int) -> None:
