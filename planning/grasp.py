@@ -68,7 +68,8 @@ class GraspConfig:
     # is found otherwise, one more seed depth puts the fingertips ``flat_tip_gap`` above the
     # support, the pads over the whole side, and there (only there: shallower pads slip) the
     # test takes such tilted bands. (Offered beside the others, these outscored deeper grasps
-    # of a phone and failed to lift it in the simulation.)
+    # of a phone and failed to lift it in the simulation; on a slab, see ``slab_height``,
+    # nothing reaches deeper, and they are offered beside the others.)
     flat_height: float = 0.025  # m above the support
     flat_tip_gap: float = 0.002  # m
     flat_facing_cos: float = 0.7
@@ -112,7 +113,8 @@ class GraspConfig:
     weight_coverage: float = 0.8
     full_coverage: float = 0.03  # m
     # Slabs, objects lower than this (a phone or a tablet lying down), get the depth with the
-    # fingertips ``flat_tip_gap`` above the support for runs of any width, not only thin ones:
+    # fingertips ``flat_tip_gap`` above the support for runs of any width, not only thin ones,
+    # and the lenient flat-depth candidates beside the others, not only when there are none:
     # from the usual seed depths the fingertips over a 7.6 mm phone end 2 mm below its top
     # face, the pads pinch its upper bevel only, and a quarter of the best grasps offered
     # were such (in the sweeps thin phones were lifted and held in 11 of 38 attempts, those
@@ -244,14 +246,17 @@ def plan_grasps(
     # pad tips only about half-way down: the pad edge then rides on the barrel's widest line
     # and a closing finger rolls it out (a gel pen flew off the table). Pads reaching to
     # ``flat_tip_gap`` above the support hold it on their faces.
+    is_slab = height < config.slab_height
     candidates = _geometric_candidates(points, normals, centroid, approaches, config, gripper,
                                        rng, towards, furniture, view, hidden,
                                        thin_depth=flat_depth,
-                                       is_slab=height < config.slab_height)
-    if not candidates and flat_depth is not None:  # only then: where both exist the others hold better
-        candidates = _geometric_candidates(points, normals, centroid, approaches,
-                                           replace(config, seed_depths=()), gripper, rng,
-                                           towards, furniture, view, hidden, flat_depth)
+                                       is_slab=is_slab)
+    if flat_depth is not None and (not candidates or is_slab):
+        # only then: where both exist the others hold better, except on a slab, whose pads
+        # can reach no lower than these
+        candidates = sorted(candidates + _geometric_candidates(
+            points, normals, centroid, approaches, replace(config, seed_depths=()), gripper,
+            rng, towards, furniture, view, hidden, flat_depth), key=lambda g: -g.score)
     counts = {"object_points": int(len(points)), "geometric": len(candidates)}
     t_geometry = time.perf_counter()
     scene_points = _as_points(scene_cloud)

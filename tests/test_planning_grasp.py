@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -153,6 +154,27 @@ def test_a_thin_phone_gets_grasps_with_the_pads_down_its_sides(variant: int, yaw
     fingertips = [g.pose.translation()[2] - 0.02 for g in plan.grasps if g.approach[2] < -0.95]
     assert fingertips and TABLE_TOP + 0.001 <= min(fingertips) <= TABLE_TOP + 0.004, \
         [round(1000 * (f - TABLE_TOP), 1) for f in fingertips]
+
+
+def test_a_phone_seen_from_above_gets_grasps_with_the_pads_down_its_sides() -> None:
+    """A rendered head-camera view of build_workspace seed 14's phone (7.6 mm, on the side
+    table, seen 48 degrees from above: nearly all top face). The usual tests passed 10
+    candidates there, all but one with the fingertips 6 mm up, over its upper bevel only, and
+    the robot failed four grasps in a row. Offered beside them on a slab, the lenient
+    flat-depth candidates give most grasps returned the fingertips 2 mm above the table."""
+    view = np.load(Path(__file__).parent / "fixtures" / "views" / "phone_side_table_seed14.npz")
+    points = view["object_points"].astype(float)
+    top = float(view["support_top"])
+    centre = points.mean(axis=0)
+    side_table = ObstacleBox((centre[0], centre[1], top - 0.015), (0.6, 0.6, 0.03), 0.0, "top")
+    plan = plan_grasps(points, None, viewpoint=view["viewpoint"].astype(float),
+                       furniture=[side_table], support_z=top, config=GraspConfig(max_grasps=8),
+                       rng=np.random.default_rng(0))
+    assert isinstance(plan, GraspPlan), plan
+    fingertips = [g.pose.translation()[2] - 0.02 - top for g in plan.grasps
+                  if g.approach[2] < -0.95]
+    low = [f for f in fingertips if 0.001 <= f <= 0.003]
+    assert len(low) > len(fingertips) / 2, [round(1000 * f, 1) for f in fingertips]
 
 
 def test_a_teacup_whose_best_candidates_pinch_its_wall_still_gets_enough_grasps() -> None:
