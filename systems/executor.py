@@ -862,7 +862,8 @@ class Executor:
         self._gripper(max(0.0, pick.grasp.width - 2 * squeeze), GRIPPER_CLOSE_S)
         self._advance(0.2)
         self._closed_opening = self._finger_opening()
-        closed_at = float(np.linalg.norm(self.object_pose(name).translation() - self._tcp_position()))
+        closed_at = float(np.linalg.norm(self.object_pose(name).translation()
+                                         - self._tcp_position()))
         attachment = self.station.attachment
         if attachment is not None:
             if closed_at <= ATTACH_DISTANCE:
