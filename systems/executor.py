@@ -339,10 +339,9 @@ class Executor:
         """Straight back along the heading, as far as ``distance`` where the base stays
         free (in 5 cm steps); the distance moved."""
         pose = self.base_pose()
-        c, s = math.cos(pose[2]), math.sin(pose[2])
         base_only = self._base_alone()
         for k in range(int(round(distance / 0.05)), 0, -1):
-            back = pose - np.array([c, s, 0.0]) * 0.05 * k
+            back = moved_pose(pose, -0.05 * k, 0.0)
             if base_only.segment_free(pose, back):
                 self._straight_base(back)
                 return 0.05 * k
@@ -889,7 +888,6 @@ class Executor:
     def _carry_and_place(self, pick: ArmPlan, name: str, radius: float) -> None:
         width, opening = pick.grasp.width, pick.grasp.opening
         pose = self.base_pose()
-        c, s = math.cos(pose[2]), math.sin(pose[2])
         planner = self._carry_planner(pick, pose, radius)
         occupied = np.array([xy for _, xy in self.placed]).reshape(-1, 2)
         for more in (0.0, 0.05, 0.1, 0.15):  # a little further when the front sticks out
@@ -904,7 +902,7 @@ class Executor:
         # Over the table now, the longer footprint may not fit: back off straight until
         # a path with it exists.
         for k in range(0, 13):
-            back = pose - np.array([c, s, 0.0]) * 0.05 * k
+            back = moved_pose(pose, -0.05 * k, 0.0)
             if not (planner.pose_free(back) and planner.state_free(back)):
                 continue
             if k and not self.planner.segment_free(pose, back):
