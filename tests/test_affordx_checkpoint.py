@@ -89,6 +89,53 @@ def test_masks_stay_inside_their_boxes_at_the_losses_calibrated_threshold(tiny_c
             assert ys.min() + 0.5 >= y0 and ys.max() + 0.5 <= y1
 
 
+def test_non_maximum_suppression_keeps_the_best_of_each_overlapping_group() -> None:
+    from perception.affordx.boxes import nms
+
+    boxes = torch.tensor([[0.0, 0, 10, 10], [1, 1, 10, 10], [20, 20, 30, 30], [0, 0, 9, 10],
+                          [21, 20, 30, 30]])
+    scores = torch.tensor([0.5, 0.9, 0.2, 0.1, 0.3])
+    assert nms(boxes, scores, 0.5, 10).tolist() == [1, 4]
+    assert nms(boxes, scores, 0.5, 1).tolist() == [1]
+    assert nms(boxes, scores, 0.95, 10).tolist() == [1, 0, 4, 2, 3]
+
+
+def test_dense_decoding_scores_tokens_suppresses_overlaps_and_borrows_query_masks(tiny_checkpoint: Path) -> None:
+    model = AffordX.from_checkpoint(tiny_checkpoint)
+    assert model.decode == "dense"
+    logit = lambda p: float(np.log(p / (1 - p)))  # noqa: E731
+    # tokens: two overlapping boxes on the left (the second scores higher), one on the right,
+    # one scoring under the floor; cxcywh in [0, 1] of a 100 x 50 image
+    dense_boxes = torch.tensor([[[0.2, 0.5, 0.2, 0.4], [0.21, 0.5, 0.2, 0.4],
+                                 [0.8, 0.5, 0.2, 0.4], [0.5, 0.5, 0.1, 0.1]]])
+    dense_logits = torch.tensor([[[logit(0.9), logit(0.4)], [logit(0.8), logit(0.8)],
+                                  [logit(0.6), logit(0.6)], [logit(0.04), logit(0.04)]]])
+    query_boxes = torch.tensor([[[0.205, 0.5, 0.2, 0.4], [0.5, 0.1, 0.05, 0.05]]])
+    query_masks = torch.full((1, 2, 10, 20), -10.0)
+    query_masks[0, 0, :, :3] = 10.0  # the left query's mask: the image's leftmost 15 pixels
+    out = {"dense_logits": dense_logits, "dense_boxes": dense_boxes, "boxes": query_boxes,
+           "masks": query_masks}
+    detections = model._dense_detections(out, 0, (50, 100))
+    assert [d.extras["token"] for d in detections] == [1, 2]
+    assert [d.score for d in detections] == pytest.approx([0.8, 0.6])
+    left, right = detections
+    assert left.box == pytest.approx((11.0, 15.0, 31.0, 35.0), abs=1e-4)
+    assert left.extras["query"] == 0  # IoU with the left query >= 0.5: its mask, cut to the box
+    ys, xs = np.nonzero(left.mask)
+    assert xs.min() == 11 and xs.max() == 14 and ys.min() == 15 and ys.max() == 34
+    assert right.extras["query"] is None  # no query overlaps it: the filled box
+    assert right.mask.sum() == 20 * 20
+
+
+def test_both_heads_decode_and_an_unknown_one_is_one_line(tiny_checkpoint: Path) -> None:
+    rgb = np.random.default_rng(2).integers(0, 255, (120, 160, 3), dtype=np.uint8)
+    for decode in ("dense", "queries"):
+        detections = AffordX.from_checkpoint(tiny_checkpoint, decode=decode).predict(rgb, TASK)
+        assert detections and len(detections) <= TINY.queries
+    with pytest.raises(ValueError, match=r"^decode: unknown head 'boxes' \(known: dense, queries\)$"):
+        AffordX.from_checkpoint(tiny_checkpoint, decode="boxes")
+
+
 def test_missing_checkpoint_is_one_line(tmp_path: Path) -> None:
     with pytest.raises(CheckpointError, match="not found") as info:
         AffordX.from_checkpoint(tmp_path / "nothing.safetensors")

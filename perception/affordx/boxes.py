@@ -46,3 +46,16 @@ def elementwise_giou(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     iou = inter / union.clamp(min=1e-9)
     hull = (torch.max(a[:, 2:], b[:, 2:]) - torch.min(a[:, :2], b[:, :2])).clamp(min=0).prod(-1)
     return iou - (hull - union) / hull.clamp(min=1e-9)
+
+
+def nms(boxes: torch.Tensor, scores: torch.Tensor, iou_threshold: float, limit: int) -> torch.Tensor:
+    """Greedy non-maximum suppression of xyxy boxes: indices of the kept ones, best first."""
+    order = scores.argsort(descending=True)
+    kept: list[int] = []
+    while len(order) and len(kept) < limit:
+        best, order = order[0], order[1:]
+        kept.append(int(best))
+        if len(order):
+            iou, _ = pairwise_iou(boxes[best][None], boxes[order])
+            order = order[iou[0] < iou_threshold]
+    return torch.tensor(kept, dtype=torch.long)

@@ -135,7 +135,8 @@ def load_eval_set(root: Path, split: str = "test", limit: int | None = None,
     return EvalSet(root, split, protocol, dataset_knowledge_base(meta, str(meta_path)), task_ids, images)
 
 
-def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBase) -> AffordanceBackend:
+def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBase,
+                 decode: str = "dense") -> AffordanceBackend:
     """The backend to evaluate: the learned model from a checkpoint, or the annotation oracle."""
     if name == "oracle":
         return AnnotationOracle(knowledge_base)
@@ -147,9 +148,12 @@ def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBa
     if not (checkpoint.is_file() or checkpoint.with_suffix(".safetensors").is_file()):
         raise EvaluationError(f"{checkpoint}: no such checkpoint file")
     from perception.affordx import AffordX, CheckpointError
+    from perception.affordx.inference import DECODES
 
+    if decode not in DECODES:
+        raise EvaluationError(f"--decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
     try:
-        return AffordX.from_checkpoint(Path(checkpoint))
+        return AffordX.from_checkpoint(Path(checkpoint), decode=decode)
     except CheckpointError as error:
         raise EvaluationError(str(error)) from None
 

@@ -8,6 +8,15 @@ Which memory-bank centres a task uses: its own bank when the task was seen in di
 for any other task the bank of the seen task whose sentence embedding is most similar, if
 that cosine similarity is at least ``unseen_similarity`` (0.5 by default); otherwise the raw
 pronoun feature is kept.
+
+Which head the detections come from (``decode``): ``"dense"`` (the default) reads the encoder's
+dense proposal head, one box per image token scored sqrt(P(object) * P(affords the task)),
+kept after non-maximum suppression; ``"queries"`` reads the decoder's queries (the paper's
+output, score 1 - P(no-object)). At the budget the slim model trains with on CPU the dense head
+is the better detector: on the SimAff test split the shipped checkpoint scores 23.1 box /
+15.4 mask mAP@0.5 decoded densely against 17.4 / 9.9 from its queries, and three-candidate
+top-1 23 % against 12 % (docs/affordx_evaluation.md). Dense detections take the mask of the
+decoder query whose box overlaps theirs best (IoU >= 0.5), else their filled box.
 """
 
 from __future__ import annotations
@@ -21,7 +30,7 @@ from torch.nn import functional as F
 
 from perception.affordance import Detection
 from perception.affordx.backbone import EfficientNetLite0, load_pretrained_lite0
-from perception.affordx.boxes import cxcywh_to_xyxy
+from perception.affordx.boxes import cxcywh_to_xyxy, nms, pairwise_iou
 from perception.affordx.checkpoint import CheckpointError, load_checkpoint, load_weights
 from perception.affordx.distill import MemoryBank
 from perception.affordx.model import AffordXNet, scores_from_logits
@@ -29,6 +38,9 @@ from perception.affordx.text import Prompt, pronoun_prompt, shared_prompt_encode
 from perception.knowledge.model import normalize_task
 
 SCORE_FLOOR = 0.05
+DECODES = ("dense", "queries")
+DENSE_NMS_IOU = 0.5
+MASK_QUERY_IOU = 0.5  # a dense detection borrows a query's mask when their boxes overlap this much
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "assets" / "affordx" / "slim.safetensors"
 
 
@@ -72,7 +84,10 @@ class AffordX:
 
     def __init__(self, net: AffordXNet, bank: MemoryBank, bank_tasks: list[str],
                  task_embeddings: np.ndarray | None, prompt: str, unseen_similarity: float,
-                 device: torch.device, meta: dict | None = None):
+                 device: torch.device, meta: dict | None = None, decode: str = "dense"):
+        if decode not in DECODES:
+            raise ValueError(f"decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
+        self.decode = decode
         self.net = net.eval().to(device)
         self.config = net.config
         self.bank = bank
@@ -88,7 +103,7 @@ class AffordX:
         self.mask_threshold = mask_logit_threshold(self.meta)
 
     @staticmethod
-    def from_checkpoint(path: str | Path, device: str = "cpu") -> "AffordX":
+    def from_checkpoint(path: str | Path, device: str = "cpu", decode: str = "dense") -> "AffordX":
         checkpoint = load_checkpoint(path)
         net = AffordXNet(checkpoint.model)
         load_weights(net, checkpoint, path)
@@ -105,7 +120,7 @@ class AffordX:
                 embeddings = checkpoint.bank["bank.task_embeddings"].float().numpy()
         similarity = float(checkpoint.meta.get("distill", {}).get("unseen_similarity", 0.5))
         return AffordX(net, bank, checkpoint.bank_tasks, embeddings, checkpoint.prompt,
-                       similarity, resolve_device(device), checkpoint.meta)
+                       similarity, resolve_device(device), checkpoint.meta, decode)
 
     def bank_task(self, task: str) -> str | None:
         """The bank whose centres ``task`` uses (None: keep the raw pronoun feature)."""
@@ -162,6 +177,39 @@ class AffordX:
         return [self._detections(out, i, sizes[i]) for i in range(len(images))]
 
     def _detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:
+        if self.decode == "dense":
+            return self._dense_detections(out, i, size)
+        return self._query_detections(out, i, size)
+
+    def _query_masks(self, out: dict, i: int, queries: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+        masks = F.interpolate(out["masks"][i, queries][None].float(), size=size,
+                              mode="bilinear", align_corners=False)[0] > self.mask_threshold
+        return masks.cpu()
+
+    def _dense_detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:
+        height, width = size
+        scale = torch.tensor([width, height, width, height])
+        logits = out["dense_logits"][i].float().cpu()
+        scores = (logits[:, 0].sigmoid() * logits[:, 1].sigmoid()).sqrt()
+        boxes = cxcywh_to_xyxy(out["dense_boxes"][i].float().cpu()).clamp(0, 1) * scale
+        keep = nms(boxes, scores, DENSE_NMS_IOU, self.config.queries)
+        keep = keep[scores[keep] >= SCORE_FLOOR]
+        if len(keep) == 0:
+            return []
+        boxes = boxes[keep]
+        masks = inside_boxes(boxes, height, width)
+        query_boxes = cxcywh_to_xyxy(out["boxes"][i].float().cpu()).clamp(0, 1) * scale
+        overlap, _ = pairwise_iou(boxes, query_boxes)
+        best_iou, best_query = overlap.max(1)
+        borrow = best_iou >= MASK_QUERY_IOU
+        if borrow.any():
+            masks[borrow] &= self._query_masks(out, i, best_query[borrow], size)
+        return [Detection(tuple(boxes[j].tolist()), masks[j].numpy(), float(scores[keep[j]]),
+                          extras={"token": int(keep[j]),
+                                  "query": int(best_query[j]) if borrow[j] else None})
+                for j in range(len(keep))]
+
+    def _query_detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:
         height, width = size
         scores = scores_from_logits(out["logits"][i]).cpu()
         keep = torch.nonzero(scores >= SCORE_FLOOR).flatten()
@@ -170,8 +218,6 @@ class AffordX:
             return []
         boxes = cxcywh_to_xyxy(out["boxes"][i, keep]).clamp(0, 1).cpu()
         boxes = boxes * torch.tensor([width, height, width, height])
-        masks = F.interpolate(out["masks"][i, keep][None].float(), size=(height, width),
-                              mode="bilinear", align_corners=False)[0] > self.mask_threshold
-        masks = (masks.cpu() & inside_boxes(boxes, height, width)).numpy()
+        masks = (self._query_masks(out, i, keep, size) & inside_boxes(boxes, height, width)).numpy()
         return [Detection(tuple(boxes[j].tolist()), masks[j], float(scores[keep[j]]),
                           extras={"query": int(keep[j])}) for j in range(len(keep))]
