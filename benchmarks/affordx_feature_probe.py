@@ -149,7 +149,7 @@ def main() -> None:
                       str(row["val_instances"]), f"{100 * row['val_accuracy']:.1f} %",
                       *(f"{100 * b['accuracy']:.1f} % ({b['instances']})" if b["accuracy"] is not None else "-"
                         for b in row["val_by_area"].values()), f"{row['seconds']:.0f}")
-    Console().print(table)
+    Console(width=160).print(table)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")
 
