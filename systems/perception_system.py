@@ -61,7 +61,7 @@ def _affordx_backend(config: AffordXPerception, source: str) -> LearnedBackend:
                             f"{error}") from None
     path = Path(config.checkpoint).expanduser() if config.checkpoint else DEFAULT_CHECKPOINT
     try:
-        model = AffordX.from_checkpoint(path)
+        model = AffordX.from_checkpoint(path, decode=config.decode)
     except CheckpointError as error:
         shipped = "" if config.checkpoint else "the shipped checkpoint (checkpoint: \"\"): "
         raise ScenarioError(source, "perception.checkpoint", f"{shipped}{error}") from None

@@ -174,12 +174,19 @@ class OraclePerception:
     min_visible_pixels: int = 30
 
 
+# The heads AffordX can decode (perception.affordx.inference.DECODES, which imports torch).
+AFFORDX_DECODES = ("dense", "queries")
+
+
 @dc.dataclass
 class AffordXPerception:
-    """The learned Afford-X model; ``checkpoint`` empty means the shipped one."""
+    """The learned Afford-X model; ``checkpoint`` empty means the shipped one. ``decode``
+    picks the head detections come from: ``dense`` (the encoder's proposals, better at our
+    training budget) or ``queries`` (the decoder's, the paper's output)."""
 
     checkpoint: str = ""
     score_threshold: float = 0.7
+    decode: str = "dense"
 
 
 @dc.dataclass
@@ -575,6 +582,9 @@ def validate_scenario(scenario: Scenario, source: str) -> None:
              "perception.score_threshold", "must be within 0 .. 1")
     _require(getattr(scenario.perception, "min_visible_pixels", 1) >= 1, source,
              "perception.min_visible_pixels", "must be >= 1")
+    decode = getattr(scenario.perception, "decode", "dense")
+    _require(decode in AFFORDX_DECODES, source, "perception.decode",
+             f"unknown head {decode!r} (known: {', '.join(AFFORDX_DECODES)})")
     for i, directive in enumerate(scenario.directives):
         add = directive.add_model
         if add is not None and "://" not in add.file:

@@ -238,6 +238,32 @@ def test_scenario_selects_the_noun_baseline_and_checks_the_threshold() -> None:
                       scenario_text="{perception: !OraclePerception {score_threshold: 1.5}}")
 
 
+def test_scenario_picks_the_affordx_head_and_names_an_unknown_one(tmp_path) -> None:
+    torch = pytest.importorskip("torch")
+    from perception.affordx.checkpoint import Checkpoint, save_checkpoint
+    from perception.affordx.config import ModelConfig
+    from perception.affordx.inference import DECODES
+    from perception.affordx.model import AffordXNet
+    from systems.scenario import AFFORDX_DECODES
+
+    assert AFFORDX_DECODES == DECODES  # the schema's copy, kept free of torch
+    scenario = load_scenario(REPO / "scenarios" / "smoke.yaml",
+                             scenario_text="{perception: !AffordXPerception {decode: queries}}")
+    assert scenario.perception.decode == "queries"
+    assert AffordXPerception().decode == "dense"
+    with pytest.raises(ScenarioError, match=r"perception.decode: unknown head 'boxes' \(known: dense, queries\)"):
+        load_scenario(REPO / "scenarios" / "smoke.yaml",
+                      scenario_text="{perception: !AffordXPerception {decode: boxes}}")
+    config = ModelConfig(d_model=32, heads=2, ffn=64, encoder_layers=1, decoder_layers=1,
+                         queries=4, contrastive_dim=16, mask_dim=16, input_width=160,
+                         input_height=120)
+    torch.manual_seed(0)
+    path = tmp_path / "tiny.safetensors"
+    save_checkpoint(path, Checkpoint(config, AffordXNet(config).state_dict(), {}, []))
+    backend = make_backend(scenario.perception.__class__(checkpoint=str(path), decode="queries"))
+    assert backend.model.decode == "queries"
+
+
 # ----------------------------------------------------------------------------- Drake system
 DESK_SCENE = ("{objects: [{category: laptop, surface: table, xy: [0.0, 0.2]},"
               " {category: mug, surface: table, xy: [0.1, -0.15]},"
