@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
@@ -199,10 +201,8 @@ def test_make_backend_bad_checkpoint_names_the_field(tmp_path) -> None:
         make_backend(AffordXPerception(checkpoint=str(bad)), source="run.yaml")
 
 
-@pytest.mark.slow
-def test_affordx_backend_runs_in_the_system(tmp_path) -> None:
-    """An (untrained) tiny checkpoint through make_backend and the LeafSystem: RGBA in,
-    ranked detections at the camera's resolution out, the scenario's threshold kept."""
+def _untrained_tiny_checkpoint(folder: Path) -> Path:
+    """A tiny Afford-X network with random weights, saved as training saves checkpoints."""
     torch = pytest.importorskip("torch")
     from perception.affordx.checkpoint import Checkpoint, save_checkpoint
     from perception.affordx.config import ModelConfig
@@ -212,8 +212,16 @@ def test_affordx_backend_runs_in_the_system(tmp_path) -> None:
                          queries=4, contrastive_dim=16, mask_dim=16, input_width=160,
                          input_height=120)
     torch.manual_seed(0)
-    path = tmp_path / "tiny.safetensors"
+    path = folder / "tiny.safetensors"
     save_checkpoint(path, Checkpoint(config, AffordXNet(config).state_dict(), {}, []))
+    return path
+
+
+@pytest.mark.slow
+def test_affordx_backend_runs_in_the_system(tmp_path) -> None:
+    """An (untrained) tiny checkpoint through make_backend and the LeafSystem: RGBA in,
+    ranked detections at the camera's resolution out, the scenario's threshold kept."""
+    path = _untrained_tiny_checkpoint(tmp_path)
     backend = make_backend(AffordXPerception(checkpoint=str(path), score_threshold=0.8))
     assert backend.name == "affordx" and backend.score_threshold == 0.8
     builder = DiagramBuilder()
@@ -239,11 +247,8 @@ def test_scenario_selects_the_noun_baseline_and_checks_the_threshold() -> None:
 
 
 def test_scenario_picks_the_affordx_head_and_names_an_unknown_one(tmp_path) -> None:
-    torch = pytest.importorskip("torch")
-    from perception.affordx.checkpoint import Checkpoint, save_checkpoint
-    from perception.affordx.config import ModelConfig
+    pytest.importorskip("torch")
     from perception.affordx.inference import DECODES
-    from perception.affordx.model import AffordXNet
     from systems.scenario import AFFORDX_DECODES
 
     assert AFFORDX_DECODES == DECODES  # the schema's copy, kept free of torch
@@ -254,13 +259,8 @@ def test_scenario_picks_the_affordx_head_and_names_an_unknown_one(tmp_path) -> N
     with pytest.raises(ScenarioError, match=r"perception.decode: unknown head 'boxes' \(known: dense, queries\)"):
         load_scenario(REPO / "scenarios" / "smoke.yaml",
                       scenario_text="{perception: !AffordXPerception {decode: boxes}}")
-    config = ModelConfig(d_model=32, heads=2, ffn=64, encoder_layers=1, decoder_layers=1,
-                         queries=4, contrastive_dim=16, mask_dim=16, input_width=160,
-                         input_height=120)
-    torch.manual_seed(0)
-    path = tmp_path / "tiny.safetensors"
-    save_checkpoint(path, Checkpoint(config, AffordXNet(config).state_dict(), {}, []))
-    backend = make_backend(scenario.perception.__class__(checkpoint=str(path), decode="queries"))
+    path = _untrained_tiny_checkpoint(tmp_path)
+    backend = make_backend(AffordXPerception(checkpoint=str(path), decode="queries"))
     assert backend.model.decode == "queries"
 
 
