@@ -70,6 +70,7 @@ from systems.manipulation import (
     mount_xy,
     pick_scene,
     place_scene,
+    without_held_object,
     plan_pick,
     plan_place,
     plan_stow,
@@ -931,7 +932,9 @@ class Executor:
         tcp = self._tcp_position()
         keep = (np.linalg.norm(cloud - tcp, axis=1) > 0.25) & (cloud[:, 2] > self.goal_top.top + 0.01)
         keep &= np.linalg.norm(cloud[:, :2] - place_xy, axis=1) < 1.2
-        seen = cloud[keep]
+        tcp_frame = self.plant.GetFrameByName("gripper_tcp", self.station.robot.arm)
+        in_hand = held_in_new_scene(pick.held, tcp_frame.CalcPoseInWorld(self._plant_context()))
+        seen = without_held_object(cloud[keep], in_hand.points)
         placement = RobotPlacement.mobile(*self.base_pose(), self._head_tilt())
         with self._phase("motion_planning"):
             scene = place_scene(placement, self.known, seen, X_WC[:3, 3])

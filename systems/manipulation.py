@@ -50,6 +50,10 @@ HOLDING_RATE_SCALE = 0.4
 # Shallow grasps: a centimetre of lever about the pads counts as much as a millimetre of pad
 # on the body (rank_for_holding).
 LEVER_WEIGHT = 0.1
+# At the goal, seen points this close to the carried object's hull are the object itself:
+# the hull comes from the pick's view, and the goal's view sees its other side (a carried
+# umbrella's lay up to 5.8 cm outside it).
+HELD_CLOUD_MARGIN = 0.08
 
 
 @dataclass
@@ -233,6 +237,30 @@ def _pick_with(scene: PlanningScene, q_start: np.ndarray, grasp: Grasp,
             return timed
     set_mode(scene, "free")
     return ArmPlan(segments, grasp=grasp, held=held, q_end=scene.arm_q(lift[-1]))
+
+
+def without_held_object(cloud: np.ndarray, held_points: np.ndarray,
+                        margin: float = HELD_CLOUD_MARGIN) -> np.ndarray:
+    """The cloud less its points within ``margin`` of the carried object's convex hull (the
+    shape the planner carries; within ``margin`` of its points where they span no volume).
+
+    At the goal the camera sees the object in the hand. A long one (an umbrella) reaches past
+    the radius round the tool that the executor already drops, and those points would
+    otherwise become obstacles that the carried hull starts inside of.
+    """
+    from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+    cloud = np.asarray(cloud, float).reshape(-1, 3)
+    held_points = np.asarray(held_points, float).reshape(-1, 3)
+    if not len(cloud) or not len(held_points):
+        return cloud
+    try:
+        equations = ConvexHull(held_points).equations  # n . x + d <= 0 inside, |n| = 1
+        outside = (cloud @ equations[:, :3].T + equations[:, 3]).max(axis=1) > margin
+    except (QhullError, ValueError):
+        distance, _ = cKDTree(held_points).query(cloud, distance_upper_bound=margin)
+        outside = ~np.isfinite(distance)
+    return cloud[outside]
 
 
 def held_in_new_scene(held: HeldObject, X_WG_now: RigidTransform) -> HeldObject:

@@ -21,7 +21,7 @@ from systems.episode import run_episode
 from systems.executor import Candidate, _nearest, _spare_first, _tried_before, lifted_and_held
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
-from systems.manipulation import lever_arm, pad_overlap, rank_for_holding
+from systems.manipulation import lever_arm, pad_overlap, rank_for_holding, without_held_object
 from systems.robot import RobotHandles
 from systems.scene_geometry import inside_region, surface_under, top_box
 from systems.station import build_station
@@ -235,6 +235,27 @@ def test_a_thin_phone_pinched_at_its_edges_rides_a_long_smooth_swing():
     # turned round the pads: the phone's up axis against the tool's -z (pointing up)
     tilt = math.degrees(math.acos(np.clip(-X_GO.rotation().matrix()[2, 2], -1.0, 1.0)))
     assert tilt < 10.0, f"the phone turned {tilt:.1f} degrees in the fingers"
+
+
+def test_the_goal_view_of_a_carried_umbrella_is_not_an_obstacle_but_the_table_is():
+    """At the goal the camera sees the carried object from another side than the pick did:
+    those points lie a few centimetres outside the carried hull and are the object itself
+    (an umbrella's made its start configuration collide); a cup on the goal top stays."""
+    rng = np.random.default_rng(0)
+    # the pick's view of a horizontal umbrella: its near half-cylinder, 0.8 m x 3 cm radius
+    x = rng.uniform(-0.4, 0.4, 2000)
+    angle = rng.uniform(0.0, math.pi, 2000)
+    held = np.c_[x, 0.03 * np.cos(angle), 1.0 + 0.03 * np.sin(angle)]
+    # the goal's view: the far side of its canopy, folded 6 cm out, and a cup 25 cm below
+    angle = rng.uniform(math.pi, 2 * math.pi, 500)
+    far_side = np.c_[rng.uniform(-0.4, 0.4, 500), 0.06 * np.cos(angle), 1.0 + 0.06 * np.sin(angle)]
+    cup = np.c_[rng.uniform(-0.04, 0.04, (200, 2)), rng.uniform(0.72, 0.8, 200)]
+    kept = without_held_object(np.vstack([far_side, cup]), held)
+    assert len(kept) == len(cup) and np.allclose(np.sort(kept[:, 2]), np.sort(cup[:, 2]))
+    # a flat carried object spans no volume: its points' neighbourhood is dropped instead
+    flat = np.c_[rng.uniform(-0.1, 0.1, (300, 2)), np.full(300, 1.0)]
+    assert len(without_held_object(np.array([[0.0, 0.0, 1.02], [0.0, 0.0, 0.8]]), flat)) == 1
+    assert len(without_held_object(np.zeros((0, 3)), held)) == 0
 
 
 def test_goal_region_and_support_lookup():
