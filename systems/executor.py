@@ -882,9 +882,12 @@ class Executor:
                     ok=ok)
         return ok
 
-    def _tcp_position(self) -> np.ndarray:
+    def _tcp_pose(self) -> RigidTransform:
         frame = self.plant.GetFrameByName("gripper_tcp", self.station.robot.arm)
-        return frame.CalcPoseInWorld(self._plant_context()).translation()
+        return frame.CalcPoseInWorld(self._plant_context())
+
+    def _tcp_position(self) -> np.ndarray:
+        return self._tcp_pose().translation()
 
     def _carry_and_place(self, pick: ArmPlan, name: str, radius: float) -> None:
         width, opening = pick.grasp.width, pick.grasp.opening
@@ -929,12 +932,11 @@ class Executor:
         robot = np.isin(frame.label, self._robot_labels)
         cloud = depth_to_cloud(np.where(robot, np.inf, frame.depth), intrinsics,
                                stride=2).transformed(X_WC).points
-        tcp = self._tcp_position()
-        keep = (np.linalg.norm(cloud - tcp, axis=1) > 0.25) & (cloud[:, 2] > self.goal_top.top + 0.01)
+        X_WT = self._tcp_pose()
+        keep = ((np.linalg.norm(cloud - X_WT.translation(), axis=1) > 0.25)
+                & (cloud[:, 2] > self.goal_top.top + 0.01))
         keep &= np.linalg.norm(cloud[:, :2] - place_xy, axis=1) < 1.2
-        tcp_frame = self.plant.GetFrameByName("gripper_tcp", self.station.robot.arm)
-        in_hand = held_in_new_scene(pick.held, tcp_frame.CalcPoseInWorld(self._plant_context()))
-        seen = without_held_object(cloud[keep], in_hand.points)
+        seen = without_held_object(cloud[keep], held_in_new_scene(pick.held, X_WT).points)
         placement = RobotPlacement.mobile(*self.base_pose(), self._head_tilt())
         with self._phase("motion_planning"):
             scene = place_scene(placement, self.known, seen, X_WC[:3, 3])

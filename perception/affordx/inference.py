@@ -181,6 +181,12 @@ class AffordX:
             return self._dense_detections(out, i, size)
         return self._query_detections(out, i, size)
 
+    @staticmethod
+    def _pixel_boxes(boxes: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+        """Normalised cxcywh boxes -> xyxy in the input image's pixels, clamped to it."""
+        height, width = size
+        return cxcywh_to_xyxy(boxes.float().cpu()).clamp(0, 1) * torch.tensor([width, height, width, height])
+
     def _query_masks(self, out: dict, i: int, queries: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
         masks = F.interpolate(out["masks"][i, queries][None].float(), size=size,
                               mode="bilinear", align_corners=False)[0] > self.mask_threshold
@@ -188,18 +194,16 @@ class AffordX:
 
     def _dense_detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:
         height, width = size
-        scale = torch.tensor([width, height, width, height])
         logits = out["dense_logits"][i].float().cpu()
         scores = (logits[:, 0].sigmoid() * logits[:, 1].sigmoid()).sqrt()
-        boxes = cxcywh_to_xyxy(out["dense_boxes"][i].float().cpu()).clamp(0, 1) * scale
+        boxes = self._pixel_boxes(out["dense_boxes"][i], size)
         keep = nms(boxes, scores, DENSE_NMS_IOU, self.config.queries)
         keep = keep[scores[keep] >= SCORE_FLOOR]
         if len(keep) == 0:
             return []
         boxes = boxes[keep]
         masks = inside_boxes(boxes, height, width)
-        query_boxes = cxcywh_to_xyxy(out["boxes"][i].float().cpu()).clamp(0, 1) * scale
-        overlap, _ = pairwise_iou(boxes, query_boxes)
+        overlap, _ = pairwise_iou(boxes, self._pixel_boxes(out["boxes"][i], size))
         best_iou, best_query = overlap.max(1)
         borrow = best_iou >= MASK_QUERY_IOU
         if borrow.any():
@@ -216,8 +220,7 @@ class AffordX:
         keep = keep[scores[keep].argsort(descending=True)]
         if len(keep) == 0:
             return []
-        boxes = cxcywh_to_xyxy(out["boxes"][i, keep]).clamp(0, 1).cpu()
-        boxes = boxes * torch.tensor([width, height, width, height])
+        boxes = self._pixel_boxes(out["boxes"][i, keep], size)
         masks = (self._query_masks(out, i, keep, size) & inside_boxes(boxes, height, width)).numpy()
         return [Detection(tuple(boxes[j].tolist()), masks[j], float(scores[keep[j]]),
                           extras={"query": int(keep[j])}) for j in range(len(keep))]
