@@ -257,6 +257,10 @@ def plan_grasps(
         candidates = sorted(candidates + _geometric_candidates(
             points, normals, centroid, approaches, replace(config, seed_depths=()), gripper,
             rng, towards, furniture, view, hidden, flat_depth), key=lambda g: -g.score)
+    if is_slab:
+        candidates = sorted(candidates + _slab_candidates(points, support, towards, config,
+                                                          gripper, furniture),
+                            key=lambda g: -g.score)
     counts = {"object_points": int(len(points)), "geometric": len(candidates)}
     t_geometry = time.perf_counter()
     scene_points = _as_points(scene_cloud)
@@ -556,6 +560,78 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
                             float(openings[k]), float(score[k]), contacts,
                             float(antipodal[k])))
     return grasps
+
+
+def _slab_candidates(points: np.ndarray, support: float, towards: np.ndarray,
+                     config: GraspConfig, gripper: GripperGeometry,
+                     furniture: Sequence[ObstacleBox]) -> list[Grasp]:
+    """From above, across the narrow side of a slab's footprint rectangle, centred.
+
+    A phone lying down shows its top face: the normals there give no closing axis, the
+    3 cm footprint neighbourhoods of seeds in its middle are disks (no narrow direction),
+    and its bevelled edges seen from one side pass the edge tests only now and then, so the
+    sampled candidates were 0-2 per plan and pinched it near one end (build_workspace seed
+    16: the pads 2.8 cm from the end of a 7.4 mm phone tipped it over on the lift). The
+    minimum-area rectangle of the footprint gives the grasp directly: pads on the two long
+    sides, fingertips ``flat_tip_gap`` above the support, at the middle and a little either
+    side of it along the length, square to the sides and turned a few degrees.
+    """
+    import trimesh  # the rectangle fit; imported here because only slabs need it
+
+    xy = points[:, :2]
+    try:
+        to_rect, extents = trimesh.bounds.oriented_bounds_2D(xy)
+    except (QhullError, ValueError):
+        return []
+    long_k = int(np.argmax(extents))
+    length, width = float(extents[long_k]), float(extents[1 - long_k])
+    along = to_rect[long_k, :2]  # the rectangle's long side, in world xy
+    across = to_rect[1 - long_k, :2]
+    centre = np.linalg.solve(to_rect[:2, :2], -to_rect[:2, 2])
+    max_width = gripper.max_opening - 2 * config.min_clearance
+    if width < 0.002 or width > max_width:
+        return []
+    z = np.array([0.0, 0.0, -1.0])
+    tcp_z = support + config.flat_tip_gap + gripper.fingertip_z
+    h = np.array([towards[0], towards[1], 0.0])
+    h = h / np.linalg.norm(h) if np.linalg.norm(h) > 1e-6 else np.array([1.0, 0.0, 0.0])
+    approach_pref = 0.6 + 0.4 * float(z @ h)
+    room = max(0.0, 0.5 * length - 0.5 * gripper.pad_size[0] - 0.01)
+    shifts = [s for s in (0.0, -0.01, 0.01, -0.02, 0.02) if abs(s) <= room]
+    tcps, rotations, widths, scores, contacts, squares = [], [], [], [], [], []
+    for turn_deg in (0.0, -8.0, 8.0):
+        c, s = math.cos(math.radians(turn_deg)), math.sin(math.radians(turn_deg))
+        y2 = np.array([c * across[0] - s * across[1], s * across[0] + c * across[1]])
+        y = np.array([y2[0], y2[1], 0.0])
+        square = abs(float(y2 @ across))  # the pads' faces against the long sides
+        chord = width / max(square, 1e-6)
+        if chord > max_width:
+            continue
+        R = np.column_stack([np.cross(y, z), y, z])
+        for shift in shifts:
+            mid = centre + shift * along
+            ends = np.array([mid - 0.5 * chord * y2, mid + 0.5 * chord * y2])
+            # full contact support and coverage: the rectangle's sides are the outline of
+            # every seen point, and the pads reach as low as anything can on a slab
+            score = (config.weight_antipodal * square
+                     + config.weight_approach * approach_pref
+                     - config.weight_centre * abs(shift) + config.weight_support
+                     + config.weight_coverage)
+            tcps.append([mid[0], mid[1], tcp_z])
+            rotations.append(R)
+            widths.append(chord)
+            scores.append(score)
+            squares.append(square)
+            mid_z = support + 0.5 * float(points[:, 2].max() - support)
+            contacts.append([[*ends[0], mid_z], [*ends[1], mid_z]])
+    if not tcps:
+        return []
+    tcp, Rb, widths = np.array(tcps), np.array(rotations), np.array(widths)
+    openings = np.minimum(widths + 2 * config.clearance, gripper.max_opening)
+    clear = ~_inside_furniture(Rb, tcp, openings, furniture, config, gripper)
+    return [Grasp(RigidTransform(RotationMatrix(Rb[k]), tcp[k]), float(widths[k]),
+                  float(openings[k]), float(scores[k]), np.array(contacts[k]), squares[k])
+            for k in np.flatnonzero(clear)]
 
 
 def _footprint_minor_axes(points: np.ndarray, seeds: np.ndarray, radius: float) -> np.ndarray:

@@ -127,7 +127,7 @@ def test_a_phone_seen_edge_on_is_grasped_across_its_width_with_the_pads_down_its
     width from above with the fingertips just above the table."""
     mesh = posed_mesh("phone", variant, yaw=0.0, seed=seed)
     cloud = view_cloud(mesh, VIEWPOINT)
-    plain = GraspConfig(flat_height=0.0)
+    plain = GraspConfig(flat_height=0.0, slab_height=0.0)  # neither flat-object treatment
     assert isinstance(plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE],
                                   support_z=TABLE_TOP, config=plain), PlanningFailure)
     plan = plan_grasps(cloud, None, viewpoint=VIEWPOINT, furniture=[TABLE], support_z=TABLE_TOP)
@@ -175,6 +175,37 @@ def test_a_phone_seen_from_above_gets_grasps_with_the_pads_down_its_sides() -> N
                   if g.approach[2] < -0.95]
     low = [f for f in fingertips if 0.001 <= f <= 0.003]
     assert len(low) > len(fingertips) / 2, [round(1000 * f, 1) for f in fingertips]
+
+
+def test_a_thin_phone_is_grasped_across_its_middle_from_its_footprint_rectangle() -> None:
+    """build_workspace seed 16's 7.4 mm phone as the head camera saw it (fixture README):
+    the sampled candidates were 0-2 and pinched it near one end. The footprint-rectangle
+    candidates put the pads on its long sides at its middle, square to them, the fingertips
+    2 mm above the side table; without the slab treatment (``slab_height`` 0) none is that
+    central."""
+    view = np.load(Path(__file__).parent / "fixtures" / "views" / "phone_side_table_seed16.npz")
+    points = view["object_points"].astype(float)
+    top = float(view["support_top"])
+    centre = points.mean(axis=0)
+    side_table = ObstacleBox((centre[0], centre[1], top - 0.015), (0.6, 0.6, 0.03), 0.0, "top")
+    short_axis = np.array([-math.sin(-2.55), math.cos(-2.55), 0.0])  # the phone's yaw
+
+    def central(config: GraspConfig) -> list:
+        plan = plan_grasps(points, None, viewpoint=view["viewpoint"].astype(float),
+                           furniture=[side_table], support_z=top, config=config,
+                           rng=np.random.default_rng(0))
+        grasps = plan.grasps if isinstance(plan, GraspPlan) else []
+        return [g for g in grasps
+                if np.linalg.norm(g.pose.translation()[:2] - centre[:2]) < 0.01
+                and abs(g.closing_axis @ short_axis) > math.cos(math.radians(10.0))]
+
+    assert not central(GraspConfig(max_grasps=8, slab_height=0.0))
+    best = central(GraspConfig(max_grasps=8))
+    assert best
+    for grasp in best:
+        assert grasp.approach[2] < -0.99
+        assert 0.055 <= grasp.width <= 0.07  # the phone is 6.4 cm across
+        assert top + 0.001 <= grasp.pose.translation()[2] - 0.02 <= top + 0.003
 
 
 def test_a_teacup_whose_best_candidates_pinch_its_wall_still_gets_enough_grasps() -> None:
