@@ -45,7 +45,11 @@ class MotionConfig:
     cartesian_step: float = 0.03  # m between IK points on straight moves
     pregrasp_distance: float = 0.10  # m back along the approach
     lift_height: float = 0.12  # m straight up after closing (half that if out of reach)
-    place_drop: float = 0.01  # m between the object's bottom and the surface at release
+    # m between the object's bottom (where it was at the grasp) and the surface at release.
+    # From 1 cm the light pens of build_workspace seeds 14 and 19 (10-20 g) landed on an end
+    # and shot 13 cm along their axis off the desk's edge in the simulation; from 4 mm both
+    # settled where they were put.
+    place_drop: float = 0.004
     place_yaws_deg: tuple[float, ...] = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 180.0)
     max_grasps_tried: int = 4
     verify_step: float = 0.01  # rad between checked configurations of a timed trajectory
