@@ -42,6 +42,7 @@ from planning.robot_model import (
 )
 
 HELD_GROUP = "held_object"
+PLACED_GROUP = "placed_object"
 
 
 @dataclass(frozen=True)
@@ -223,6 +224,28 @@ class PlanningScene:
     def release(self) -> None:
         """Stop carrying (the held shape stays on the holding checker for next time)."""
         self._mode = "free"
+
+    def set_down(self, points_W: np.ndarray) -> None:
+        """The object just let go of, where it now stands: an obstacle of the free mode.
+
+        The scene at the goal was seen before the object got there, so without it the way
+        back to the stow posture went through it (build_workspace seed 6: the stow swept a
+        mug 28 cm in from the desk's edge onto the floor). The touching mode, which the
+        retreat from between the pads uses, stays without it; a later call replaces it.
+        """
+        for mode in ("touch_target", "holding"):  # cloned from the free checker: before
+            self._checker_for(mode)
+        checker = self._checkers["free"]
+        checker.RemoveAllAddedCollisionShapes(PLACED_GROUP)
+        self._checker_contexts.pop("free", None)
+        points = np.asarray(points_W, dtype=float)
+        if len(points) < 4:
+            return
+        try:
+            checker.AddCollisionShapeToBody(PLACED_GROUP, self.plant.world_body(),
+                                            _hull(points, "placed_object"), RigidTransform())
+        except (RuntimeError, QhullError):  # a flat hull: nothing the arm could sweep off
+            pass
 
     # ------------------------------------------------------------------ queries
     def config_free(self, q: np.ndarray) -> bool:

@@ -6,7 +6,8 @@ planning benchmark). The executor drives in between, so its plan is split in two
 - pick (at the grasp pose): approach (RRT) -> descend (straight) -> close -> lift
   (straight, holding); the base then drives with the arm as lifted (the carry posture);
 - place (at the goal furniture, after driving): pre-place (straight, else RRT; holding) ->
-  lower (straight) -> open -> retreat (straight) -> stow (RRT, free).
+  lower (straight) -> open -> retreat (straight) -> stow (RRT, free, round the object just
+  set down).
 
 Planning sees only what the head camera saw (PerceivedTarget): the target's cloud, the scene
 cloud as voxel columns, unseen table-top space as occupied, and the furniture boxes. Every
@@ -336,6 +337,7 @@ def _place_with(scene: PlanningScene, q_start: np.ndarray, width: float, opening
         return PlanningFailure(retreat.kind, f"retreat: {retreat.reason}")
     stow_mode = "free"
     set_mode(scene, stow_mode)
+    scene.set_down(held_in_new_scene(held, X_place).points)
     stow = rrt_connect(scene, retreat[-1], scene.full_q(q_stow, opening), config, rng)
     if isinstance(stow, PlanningFailure):  # the pads may still touch the placed object
         stow_mode = "touch_target"

@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from planning.arm_motion import (
+    HeldObject,
     MotionConfig,
     plan_arm_motion,
     plan_pick_and_place,
@@ -14,7 +15,7 @@ from planning.arm_motion import (
 )
 from planning.failures import PlanningFailure
 from planning.grasp import GraspPlan, plan_grasps
-from planning.ik import solve_ik
+from planning.ik import solve_ik, translated
 from planning.obstacles import ObstacleBox, cloud_to_boxes
 from planning.robot_model import ARM_READY_POSTURE, RobotPlacement
 from planning.scene import PlanningScene
@@ -112,3 +113,56 @@ def test_pick_and_place_plan_is_timed_and_collision_free() -> None:
         for arm_q in sample_trajectory(segment.timed.trajectory, 0.05):
             q = scene.full_q(arm_q, segment.width)
             assert _min_distance(scene, q, ignore_target=name == "carry") > 0.0, name
+
+
+def test_an_object_set_down_is_an_obstacle_of_the_free_mode_only() -> None:
+    """After a release the arm stows in the free mode: there the object just put down must
+    count (the goal's scene was seen before it came), but not for the retreat from between
+    the pads (touching mode); a later object set down replaces it."""
+    scene = PlanningScene(PLACEMENT, [TABLE])
+    q = solve_ik(scene, RigidTransform(DOWN, [0.55, -0.14, 0.95]), 0.08, ARM_READY_POSTURE)
+    assert not isinstance(q, PlanningFailure), q
+    tips = scene.tcp_pose(q).translation() + [0.0, 0.0, -0.02]
+    cube = tips + np.random.default_rng(0).uniform(-0.05, 0.05, (60, 3))  # round the pads
+    scene.set_down(cube)
+    scene.ignore_target(False)
+    assert not scene.config_free(q)
+    scene.ignore_target(True)
+    assert scene.config_free(q)
+    scene.set_down(cube + [0.0, 0.4, 0.0])
+    scene.ignore_target(False)
+    assert scene.config_free(q)
+
+
+def test_the_stow_after_a_place_goes_round_the_object_set_down() -> None:
+    """An 18 cm box carried by its top and put down to the right, where the arm swings to
+    its stow posture: every configuration of the stow keeps its padding (5 mm at the palm,
+    the least, less 1 mm of edge steps) from the box where it now stands, by an independent
+    signed-distance check on a scene holding its hull. Planned without it, the stow here
+    grazed the box (1 mm)."""
+    from systems.manipulation import held_in_new_scene, place_scene, plan_place
+
+    size = np.array([0.06, 0.06, 0.18])
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (0.0, 1.0)])
+    grid = np.linspace(-0.5, 0.5, 6)
+    faces = np.array([[x, y, z] for x in grid for y in grid for z in (0.0, 1.0)])
+    points = np.vstack([corners, faces]) * size + [0.5, 0.0, TABLE_TOP]
+    X_WG = RigidTransform(DOWN, [0.5, 0.0, TABLE_TOP + size[2] - 0.02])
+    held = HeldObject(points, X_WG, TABLE_TOP)
+    scene = place_scene(PLACEMENT, [TABLE], np.zeros((0, 3)), VIEWPOINT)
+    lifted = solve_ik(scene, translated(X_WG, [0.0, 0.0, 0.12]), 0.06, ARM_READY_POSTURE)
+    assert not isinstance(lifted, PlanningFailure), lifted
+    place_xy = np.array([0.4, -0.35])
+    plan = plan_place(scene, scene.arm_q(lifted), 0.06, 0.08, held, place_xy, TABLE_TOP, STOW,
+                      scene.limits, np.random.default_rng(0))
+    assert not isinstance(plan, PlanningFailure), plan
+    names = [s.name for s in plan.segments]
+    assert names[-1] == "stow", names
+    lower = plan.segments[names.index("lower")]
+    X_place = scene.tcp_pose(lower.path[-1])
+    placed = held_in_new_scene(held, X_place).points
+    np.testing.assert_allclose(placed[:, :2].mean(axis=0), place_xy, atol=0.005)
+    check = PlanningScene(PLACEMENT, [TABLE], hulls=[placed])
+    stow = plan.segments[-1]
+    for arm_q in sample_trajectory(stow.timed.trajectory, 0.02):
+        assert _min_distance(check, check.full_q(arm_q, stow.width)) > 0.004
