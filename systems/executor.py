@@ -219,6 +219,14 @@ class Executor:
         return float(np.sum(self.plant.GetPositions(self._plant_context(),
                                                     self.station.robot.arm)[7:9]))
 
+    def _check_still_held(self, where: str) -> None:
+        """SubTaskFailure ``dropped`` when the fingers tell that the object is gone."""
+        if not self._fingers_hold():
+            raise SubTaskFailure("dropped", f"the object slipped out of the fingers {where} "
+                                            f"(the fingers closed from "
+                                            f"{self._closed_opening:.3f} to "
+                                            f"{self._finger_opening():.3f} m, their command)")
+
     def _fingers_hold(self) -> bool:
         """Proprioception, as a real gripper's encoders tell it: with nothing between them
         the fingers close on to their command (the contact width less twice the squeeze, or
@@ -920,11 +928,7 @@ class Executor:
             break
         else:
             raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
-        if not self._fingers_hold():
-            raise SubTaskFailure("dropped", "the object slipped out of the fingers while "
-                                            f"carrying (the fingers closed from "
-                                            f"{self._closed_opening:.3f} to "
-                                            f"{self._finger_opening():.3f} m, their command)")
+        self._check_still_held("while carrying")
         self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
         frame = self._render("head")
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
@@ -952,6 +956,10 @@ class Executor:
             raise SubTaskFailure(plan.kind, f"place: {plan.reason}")
         preplace, lower, retreat, *stow = plan.segments
         self._run_segment(preplace)
+        # The move over the place point swings a thin object most (seed 9's 5 mm pencil
+        # fell out there, and the place went on with empty fingers): once more, so that the
+        # object is looked for where it fell instead.
+        self._check_still_held("on the way to the place pose")
         self._run_segment(lower)
         if self.station.attachment is not None and self.station.attachment.attached:
             release(self.plant, self._plant_context(), self.station.attachment)

@@ -455,3 +455,24 @@ def test_after_a_place_by_a_wall_the_base_moves_sideways_until_the_stow_clears_i
     assert stow_free(executor.base_pose())
     moved = executor.base_pose()[:2] - pose[:2]
     assert np.linalg.norm(moved) == pytest.approx(math.hypot(back, left), abs=0.03)
+
+
+def test_an_object_gone_from_the_fingers_ends_the_attempt_as_dropped():
+    """Checked after the carry and again after the move over the place point (where seed 9's
+    pencil fell out and the place went on with empty fingers): ``dropped`` sends the
+    executor to look for the object where it fell."""
+    from types import SimpleNamespace
+
+    from systems.executor import Executor, SubTaskFailure
+
+    def stand_in(held: bool) -> SimpleNamespace:
+        return SimpleNamespace(_fingers_hold=lambda: held, _closed_opening=0.0048,
+                               _finger_opening=lambda: 0.0 if not held else 0.0048)
+
+    Executor._check_still_held(stand_in(True), "on the way to the place pose")
+    with pytest.raises(SubTaskFailure) as failure:
+        Executor._check_still_held(stand_in(False), "on the way to the place pose")
+    assert failure.value.kind == "dropped"
+    assert failure.value.reason == ("the object slipped out of the fingers on the way to the "
+                                    "place pose (the fingers closed from 0.005 to 0.000 m, "
+                                    "their command)")
