@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from scipy.spatial import ConvexHull, QhullError, cKDTree
+from trimesh.bounds import oriented_bounds_2D
 
 from perception.pointcloud import PointCloud, estimate_normals, voxel_downsample
 from planning.failures import PlanningFailure
@@ -126,6 +127,10 @@ class GraspConfig:
     # were such (in the sweeps thin phones were lifted and held in 11 of 38 attempts, those
     # from 14 mm up in 32 of 32).
     slab_height: float = 0.012  # m
+    # A slab's candidates from its footprint rectangle (``_slab_candidates``): pad centres
+    # this far along its length from the middle, closing axes turned this far from square.
+    slab_shifts: tuple[float, ...] = (0.0, -0.01, 0.01, -0.02, 0.02)  # m
+    slab_turns_deg: tuple[float, ...] = (0.0, -8.0, 8.0)
 
 
 @dataclass
@@ -583,13 +588,11 @@ def _slab_candidates(points: np.ndarray, support: float, towards: np.ndarray,
     16: the pads 2.8 cm from the end of a 7.4 mm phone tipped it over on the lift). The
     minimum-area rectangle of the footprint gives the grasp directly: pads on the two long
     sides, fingertips ``flat_tip_gap`` above the support, at the middle and a little either
-    side of it along the length, square to the sides and turned a few degrees.
+    side of it along the length (``slab_shifts``), square to the sides and turned a few
+    degrees (``slab_turns_deg``).
     """
-    import trimesh  # the rectangle fit; imported here because only slabs need it
-
-    xy = points[:, :2]
     try:
-        to_rect, extents = trimesh.bounds.oriented_bounds_2D(xy)
+        to_rect, extents = oriented_bounds_2D(points[:, :2])
     except (QhullError, ValueError):
         return []
     long_k = int(np.argmax(extents))
@@ -606,9 +609,10 @@ def _slab_candidates(points: np.ndarray, support: float, towards: np.ndarray,
     h = h / np.linalg.norm(h) if np.linalg.norm(h) > 1e-6 else np.array([1.0, 0.0, 0.0])
     approach_pref = 0.6 + 0.4 * float(z @ h)
     room = max(0.0, 0.5 * length - 0.5 * gripper.pad_size[0] - 0.01)
-    shifts = [s for s in (0.0, -0.01, 0.01, -0.02, 0.02) if abs(s) <= room]
+    shifts = [s for s in config.slab_shifts if abs(s) <= room]
+    mid_z = support + 0.5 * float(points[:, 2].max() - support)  # contacts half-way up
     tcps, rotations, widths, scores, contacts, squares = [], [], [], [], [], []
-    for turn_deg in (0.0, -8.0, 8.0):
+    for turn_deg in config.slab_turns_deg:
         c, s = math.cos(math.radians(turn_deg)), math.sin(math.radians(turn_deg))
         y2 = np.array([c * across[0] - s * across[1], s * across[0] + c * across[1]])
         y = np.array([y2[0], y2[1], 0.0])
@@ -631,7 +635,6 @@ def _slab_candidates(points: np.ndarray, support: float, towards: np.ndarray,
             widths.append(chord)
             scores.append(score)
             squares.append(square)
-            mid_z = support + 0.5 * float(points[:, 2].max() - support)
             contacts.append([[*ends[0], mid_z], [*ends[1], mid_z]])
     if not tcps:
         return []

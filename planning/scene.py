@@ -233,7 +233,7 @@ class PlanningScene:
         mug 28 cm in from the desk's edge onto the floor). The touching mode, which the
         retreat from between the pads uses, stays without it; a later call replaces it.
         """
-        for mode in ("touch_target", "holding"):  # cloned from the free checker: before
+        for mode in ("touch_target", "holding"):  # clones of the free checker: made first
             self._checker_for(mode)
         checker = self._checkers["free"]
         checker.RemoveAllAddedCollisionShapes(PLACED_GROUP)
