@@ -56,12 +56,6 @@ class GraspConfig:
     elevations_deg: tuple[float, ...] = (90.0, 60.0, 30.0, 0.0)  # approach below horizontal
     azimuths_deg: tuple[float, ...] = (0.0, -45.0, 45.0)  # about the viewer's direction
     max_closing_tilt_deg: float = 30.0  # closing axes within this of the horizontal
-    # ... and within this on a thin run (a wall, a rim, a handle) of an object taller than
-    # ``flat_height``: such parts stand upright, so a tilted closing axis meets them that far
-    # off their normal, more than the pads' friction (mu ~0.67 on a mug, 34 degrees) holds
-    # at 30 with 9 mm of pad on a rim; the shape test, which judges thin runs, cannot see
-    # it (build_workspace seed 7: two such rim pinches of a pencil cup, none lifted it).
-    max_thin_tilt_deg: float = 15.0
     footprint_radius: float = 0.03  # m: neighbourhood whose footprint gives a closing axis
     clearance: float = 0.01  # m per side when opening before the grasp
     min_clearance: float = 0.004  # m per side, the least accepted
@@ -501,7 +495,6 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     approach_pref = 0.6 * np.maximum(0.0, -z[:, 2]) + 0.4 * (z @ h)
     max_width = gripper.max_opening - 2 * config.min_clearance
     cos_cone = math.cos(math.radians(config.friction_cone_deg))
-    thin_tilt = math.sin(math.radians(config.max_thin_tilt_deg))
     rows: list[tuple] = []
     # (seed depth, edge-test config, widest run kept)
     depths = [(s, config, max_width) for s in config.seed_depths]
@@ -523,8 +516,6 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
             c["antipodal"][doubtful] = np.where(thin, sub["antipodal"], sub["measured"])
         c["antipodal"] = np.where(c["width"] < config.thin_width, c["antipodal"], c["measured"])
         ok = (c["width"] <= widest) & (c["width"] >= 0.002)
-        if thin_depth is None and flat_depth is None:  # upright: no tilted thin pinches
-            ok &= (c["width"] >= config.thin_width) | (np.abs(y[:, 2]) <= thin_tilt)
         ok &= (c["n_low"] >= config.min_contact_points) & (c["n_high"] >= config.min_contact_points)
         ok &= c["antipodal"] >= cos_cone
         for b in np.flatnonzero(ok):

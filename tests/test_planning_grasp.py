@@ -208,34 +208,6 @@ def test_a_thin_phone_is_grasped_across_its_middle_from_its_footprint_rectangle(
         assert top + 0.001 <= grasp.pose.translation()[2] - 0.02 <= top + 0.003
 
 
-def test_the_rim_of_an_upright_pencil_cup_is_not_pinched_with_a_tilted_closing_axis() -> None:
-    """build_workspace seed 7's pencil cup (fixture README): its rim was pinched with the
-    closing axis 30 degrees off the horizontal, beyond what the pads' friction holds on an
-    upright wall, and neither such grasp lifted it. Thin runs of upright objects now take
-    closing axes within 15 degrees of the horizontal; its body grasps remain."""
-    view = np.load(Path(__file__).parent / "fixtures" / "views" / "pencil_cup_table_seed7.npz")
-    points = view["object_points"].astype(float)
-    top = float(view["support_top"])
-    centre = points.mean(axis=0)
-    table = ObstacleBox((centre[0], centre[1], top - 0.015), (0.8, 0.8, 0.03), 0.0, "top")
-
-    def grasps(config: GraspConfig) -> list:
-        plan = plan_grasps(points, None, viewpoint=view["viewpoint"].astype(float),
-                           furniture=[table], support_z=top, config=config,
-                           rng=np.random.default_rng(0))
-        assert isinstance(plan, GraspPlan), plan
-        return plan.grasps
-
-    def tilted_thin(found: list) -> list:
-        return [g for g in found if g.width < 0.02 and abs(g.closing_axis[2]) > math.sin(
-            math.radians(15.5))]
-
-    assert tilted_thin(grasps(GraspConfig(max_grasps=60, max_thin_tilt_deg=90.0)))
-    kept = grasps(GraspConfig(max_grasps=60))
-    assert not tilted_thin(kept)
-    assert sum(g.width > 0.06 for g in kept) >= 10  # across the body
-
-
 def test_a_teacup_whose_best_candidates_pinch_its_wall_still_gets_enough_grasps() -> None:
     """Most of a teacup's best-scored candidates pinch its wall with one pad inside the cup,
     where its convex hull (the solid it collides as) stands: the first 300 checked held 2
