@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import RigidTransform
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from planning.arm_motion import (
     ArmSegment,
@@ -249,8 +250,6 @@ def without_held_object(cloud: np.ndarray, held_points: np.ndarray,
     the radius round the tool that the executor already drops, and those points would
     otherwise become obstacles that the carried hull starts inside of.
     """
-    from scipy.spatial import ConvexHull, QhullError, cKDTree
-
     cloud = np.asarray(cloud, float).reshape(-1, 3)
     held_points = np.asarray(held_points, float).reshape(-1, 3)
     if not len(cloud) or not len(held_points):
