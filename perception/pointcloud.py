@@ -124,6 +124,19 @@ def voxel_downsample(cloud: PointCloud, voxel_size: float) -> PointCloud:
     return PointCloud(np.asarray(down.points), colors, None)
 
 
+def local_spreads(points: np.ndarray, radius: float, max_nn: int = 60
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Per point, the standard deviations (N, 3), ascending, of its neighbourhood along the
+    principal axes, and those axes (N, 3, 3), one per column: the first is the normal of a
+    sheet, the last the direction of a rod."""
+    import open3d as o3d
+
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=np.float64)))
+    pcd.estimate_covariances(o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=max_nn))
+    variances, axes = np.linalg.eigh(np.asarray(pcd.covariances))
+    return np.sqrt(np.clip(variances, 0.0, None)), axes
+
+
 def estimate_normals(points: np.ndarray, radius: float, max_nn: int = 30,
                      viewpoint: np.ndarray | None = None) -> np.ndarray:
     """Unit normals (N, 3) by local PCA; oriented towards ``viewpoint`` when given."""

@@ -32,7 +32,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 from trimesh.bounds import oriented_bounds_2D
 
-from perception.pointcloud import PointCloud, estimate_normals, voxel_downsample
+from perception.pointcloud import PointCloud, estimate_normals, local_spreads, voxel_downsample
 from planning.failures import PlanningFailure
 from planning.ik import IkConfig, solve_ik, translated
 from planning.navigation import ARM_MOUNT_XY, BasePlanner
@@ -56,6 +56,18 @@ class GraspConfig:
     elevations_deg: tuple[float, ...] = (90.0, 60.0, 30.0, 0.0)  # approach below horizontal
     azimuths_deg: tuple[float, ...] = (0.0, -45.0, 45.0)  # about the viewer's direction
     max_closing_tilt_deg: float = 30.0  # closing axes within this of the horizontal
+    # Thin runs of an upright object (walls, rims, handles) pass on their shape, which does
+    # not show how the wall stands to the closing axis. Where the points within
+    # ``sheet_radius`` of the contacts' middle form a sheet (their second spread at least
+    # ``sheet_ratio`` times the least) whose normal lies further than ``max_sheet_angle_deg``
+    # from the closing axis, the score drops by ``off_sheet_penalty``: such pinches are tried
+    # after all others. (Seed 7's pencil cup: rim pinches 25-32 degrees off the wall's normal
+    # were tried before its body grasps, and none lifted it. Removed outright, they took with
+    # them the only grasps of two bowls in the planning benchmark, whose rims end upright.)
+    sheet_radius: float = 0.015  # m
+    sheet_ratio: float = 2.5
+    max_sheet_angle_deg: float = 20.0
+    off_sheet_penalty: float = 3.0
     footprint_radius: float = 0.03  # m: neighbourhood whose footprint gives a closing axis
     clearance: float = 0.01  # m per side when opening before the grasp
     min_clearance: float = 0.004  # m per side, the least accepted
@@ -540,6 +552,9 @@ def _geometric_candidates(points: np.ndarray, normals: np.ndarray, centroid: np.
     score = (config.weight_antipodal * antipodal + config.weight_approach * approach_pref[b]
              - config.weight_centre * off_axis + config.weight_support * support
              + config.weight_coverage * coverage)
+    if thin_depth is None and flat_depth is None:  # upright
+        score -= config.off_sheet_penalty * ~_square_to_sheet(points, origin[b], Rb, lo, hi,
+                                                             rows, config)
     openings = np.minimum(hi - lo + 2 * config.clearance, gripper.max_opening)
     if viewpoint is not None and hidden > 0:
         # The far contact may lie up to ``hidden`` behind what was seen: open wider on that
@@ -635,6 +650,27 @@ def _slab_candidates(points: np.ndarray, support: float, towards: np.ndarray,
     return [Grasp(RigidTransform(RotationMatrix(Rb[k]), tcp[k]), float(widths[k]),
                   float(openings[k]), float(scores[k]), np.array(contacts[k]), squares[k])
             for k in np.flatnonzero(clear)]
+
+
+def _square_to_sheet(points: np.ndarray, origin: np.ndarray, R: np.ndarray, lo: np.ndarray,
+                     hi: np.ndarray, rows: list[tuple], config: GraspConfig) -> np.ndarray:
+    """Per candidate, False for a thin run in a sheet whose normal lies further than
+    ``max_sheet_angle_deg`` from the closing axis (see ``GraspConfig.sheet_radius``)."""
+    keep = np.ones(len(rows), dtype=bool)
+    thin = np.flatnonzero(hi - lo < config.thin_width)
+    if len(thin) == 0:
+        return keep
+    x = np.array([0.5 * (rows[k][6][0] + rows[k][7][0]) for k in thin])
+    z = np.array([0.5 * (rows[k][6][1] + rows[k][7][1]) for k in thin])
+    local = np.column_stack([x, 0.5 * (lo[thin] + hi[thin]), z])
+    middle = origin[thin] + np.einsum("bij,bj->bi", R[thin], local)
+    spreads, axes = local_spreads(points, config.sheet_radius)
+    nearest = cKDTree(points).query(middle)[1]
+    sheet = spreads[nearest, 1] >= config.sheet_ratio * spreads[nearest, 0]
+    along = np.abs(np.einsum("bk,bk->b", axes[nearest, :, 0], R[thin, :, 1]))
+    square = along >= math.cos(math.radians(config.max_sheet_angle_deg))
+    keep[thin] = ~sheet | square
+    return keep
 
 
 def _footprint_minor_axes(points: np.ndarray, seeds: np.ndarray, radius: float) -> np.ndarray:

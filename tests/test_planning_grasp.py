@@ -208,6 +208,53 @@ def test_a_thin_phone_is_grasped_across_its_middle_from_its_footprint_rectangle(
         assert top + 0.001 <= grasp.pose.translation()[2] - 0.02 <= top + 0.003
 
 
+def _tilted_thin(grasps: list) -> list:
+    return [g for g in grasps if g.width < 0.02 and abs(g.closing_axis[2]) > math.sin(
+        math.radians(15.5))]
+
+
+def test_rim_pinches_of_a_pencil_cup_off_its_walls_normal_are_tried_last() -> None:
+    """build_workspace seed 7's pencil cup (fixture README): its rim was pinched with the
+    closing axis 30 degrees off the horizontal, so that far off the normal of its upright
+    wall, ahead of its body grasps, and neither such grasp lifted it."""
+    view = np.load(Path(__file__).parent / "fixtures" / "views" / "pencil_cup_table_seed7.npz")
+    points = view["object_points"].astype(float)
+    top = float(view["support_top"])
+    centre = points.mean(axis=0)
+    table = ObstacleBox((centre[0], centre[1], top - 0.015), (0.8, 0.8, 0.03), 0.0, "top")
+
+    def grasps(config: GraspConfig) -> list:
+        plan = plan_grasps(points, None, viewpoint=view["viewpoint"].astype(float),
+                           furniture=[table], support_z=top, config=config,
+                           rng=np.random.default_rng(0))
+        assert isinstance(plan, GraspPlan), plan
+        return plan.grasps
+
+    assert _tilted_thin(grasps(GraspConfig(max_grasps=60, off_sheet_penalty=0.0))[:10])
+    ranked = grasps(GraspConfig(max_grasps=60))
+    assert not _tilted_thin(ranked[:30])
+    assert sum(g.width > 0.06 for g in ranked[:30]) >= 25  # across the body
+
+
+def test_pinches_off_a_walls_normal_are_kept_where_a_bowl_has_no_others() -> None:
+    """Pinches off a wall's normal are tried last, not dropped: some bowls' rims end
+    upright, and such pinches are their only grasps (dropping them, or limiting thin runs'
+    closing axes to 15 degrees off level as e84ab16 did, lost both bowls of the planning
+    benchmark). A rim that flares out stands square to a tilted closing axis."""
+    def rim_pinches(variant: int) -> list:
+        mesh = posed_mesh("bowl", variant)
+        plan = plan_grasps(view_cloud(mesh, VIEWPOINT), None, viewpoint=VIEWPOINT,
+                           furniture=[TABLE], support_z=TABLE_TOP,
+                           config=GraspConfig(max_grasps=60))
+        assert isinstance(plan, GraspPlan), plan
+        return _tilted_thin(plan.grasps)
+
+    upright = rim_pinches(2)
+    assert upright and all(g.score < 0 for g in upright)  # all penalised, all kept
+    flared = rim_pinches(1)
+    assert flared and all(g.score > 1 for g in flared)
+
+
 def test_a_teacup_whose_best_candidates_pinch_its_wall_still_gets_enough_grasps() -> None:
     """Most of a teacup's best-scored candidates pinch its wall with one pad inside the cup,
     where its convex hull (the solid it collides as) stands: the first 300 checked held 2

@@ -9,6 +9,7 @@ from perception.pointcloud import (
     CameraIntrinsics,
     PointCloud,
     depth_to_cloud,
+    local_spreads,
     split_by_mask,
     transform_points,
     voxel_downsample,
@@ -60,3 +61,21 @@ def test_voxel_downsample_keeps_one_point_per_voxel() -> None:
     down = voxel_downsample(PointCloud(points, colors), 0.1)
     assert 900 <= len(down) <= 1331
     assert np.all(down.colors == 200)
+
+
+def test_local_spreads_tell_a_sheets_normal_and_a_rods_direction() -> None:
+    rng = np.random.default_rng(0)
+    tilt = np.radians(30.0)  # a sheet turned 30 degrees about x
+    u, v = rng.uniform(-0.05, 0.05, (2, 2000))
+    w = rng.uniform(-0.001, 0.001, 2000)
+    normal = np.array([0.0, -np.sin(tilt), np.cos(tilt)])
+    sheet = np.outer(u, [1.0, 0.0, 0.0]) + np.outer(v, [0.0, np.cos(tilt), np.sin(tilt)]) \
+        + np.outer(w, normal)
+    spreads, axes = local_spreads(sheet, 0.015)
+    middle = np.linalg.norm(sheet[:, :2], axis=1) < 0.03
+    assert np.all(spreads[middle, 1] > 5 * spreads[middle, 0])
+    assert np.all(np.abs(axes[middle, :, 0] @ normal) > 0.99)
+    t = rng.uniform(-0.1, 0.1, 1000)
+    rod = np.outer(t, [0.0, 1.0, 0.0]) + rng.normal(0.0, 0.002, (1000, 3))
+    spreads, axes = local_spreads(rod, 0.015)
+    assert np.all(np.abs(axes[np.abs(t) < 0.08, :, 2] @ [0.0, 1.0, 0.0]) > 0.95)
