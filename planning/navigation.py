@@ -21,13 +21,14 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 from scipy.signal import fftconvolve
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 from planning.failures import PlanningFailure
 from planning.obstacles import ObstacleBox
@@ -170,6 +171,7 @@ class BasePlanner:
         self.bin_width = 2 * math.pi / config.yaw_bins
         self.blocked = np.array([self._cspace(h) for h in range(config.yaw_bins)])
         self._any_free = ~np.all(self.blocked, axis=0)
+        self._components: np.ndarray | None = None  # made on first use (see ``connected``)
 
     # ------------------------------------------------------------------ configuration space
     def _kernel(self, yaw: float) -> np.ndarray:
@@ -192,6 +194,33 @@ class BasePlanner:
         padded = np.pad(self.grid.occupied.astype(float), n, constant_values=1.0)
         hits = fftconvolve(padded, kernel[::-1, ::-1].astype(float), mode="valid")
         return hits > 0.5
+
+    def connected(self, a: Sequence[float], b: Sequence[float]) -> bool:
+        """Whether the grid search gets from pose ``a`` to pose ``b``: both states free and
+        in one component of the free states under its moves (to the 8 neighbouring cells at
+        one heading, or one heading bin on the spot). A test, no search: a robot whose
+        stowed arm fits through a gap only turned one way can be in a pocket that no path
+        leaves, and a failed A* costs all its expansions to find that out."""
+        if not (self.state_free(a) and self.state_free(b)):
+            return False
+        labels = self._component_labels()
+        (ra, ca), (rb, cb) = self.grid.cell(a[:2]), self.grid.cell(b[:2])
+        return bool(labels[self.yaw_bin(a[2]), ra, ca] == labels[self.yaw_bin(b[2]), rb, cb])
+
+    def _component_labels(self) -> np.ndarray:
+        if self._components is None:
+            moves = np.zeros((3, 3, 3), dtype=bool)
+            moves[1] = True  # the 8 neighbours at one heading
+            moves[0, 1, 1] = moves[2, 1, 1] = True  # one heading bin either way
+            labels, count = ndimage.label(~self.blocked, structure=moves)
+            # Headings wrap round: a cell free in the last bin and the first joins the two.
+            both = (labels[0] > 0) & (labels[-1] > 0)
+            pairs = np.unique(np.column_stack([labels[0][both], labels[-1][both]]), axis=0)
+            joins = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                               shape=(count + 1, count + 1))
+            _, merged = connected_components(joins, directed=False)
+            self._components = np.where(labels > 0, merged[labels] + 1, 0)
+        return self._components
 
     def state_free(self, pose: Sequence[float]) -> bool:
         """Whether the grid search can stand at the pose's cell and heading bin."""
@@ -404,12 +433,17 @@ class BasePlanner:
                    prefer_xy: Sequence[float] | None = None, inset: float = 0.12,
                    spacing: float = 0.08,
                    occupied_xy: np.ndarray | None = None,
-                   clearance: float = 0.08) -> tuple[np.ndarray, np.ndarray] | PlanningFailure:
+                   clearance: float = 0.08,
+                   accept: Callable[[np.ndarray], bool] | None = None,
+                   max_accept_checks: int = 12,
+                   ) -> tuple[np.ndarray, np.ndarray] | PlanningFailure:
         """(base pose, place point) for putting an object down on a furniture top.
 
         Place points lie ``inset`` inside the surface edges, at least ``clearance`` from
         any ``occupied_xy`` (things already on it); each gets a standoff pose with the
-        arm's mount ``distance`` from it. The nearest to ``prefer_xy`` wins.
+        arm's mount ``distance`` from it. The nearest to ``prefer_xy`` wins; with
+        ``accept``, the nearest of the first ``max_accept_checks`` (nearest first) that it
+        accepts, and the nearest of all where it accepts none.
         """
         hx, hy = surface.half[0] - inset, surface.half[1] - inset
         if hx < 0 or hy < 0:
@@ -425,19 +459,23 @@ class BasePlanner:
 
             near, _ = cKDTree(np.asarray(occupied_xy)[:, :2]).query(points)
             points = points[near >= clearance]
-        best = None
+        options = []
         for point in points:
             pose = self.standoff_pose(point, distance, reference_xy, prefer_xy)
             if isinstance(pose, PlanningFailure):
                 continue
             cost = 0.0 if prefer_xy is None else float(
                 np.linalg.norm(pose[:2] - np.asarray(prefer_xy)[:2]))
-            if best is None or cost < best[0]:
-                best = (cost, pose, point)
-        if best is None:
+            options.append((cost, len(options), pose, point))
+        if not options:
             return PlanningFailure("unreachable", f"no place point on {surface.name!r} has a "
                                                   "free standoff pose")
-        return best[1], best[2]
+        options.sort(key=lambda option: option[:2])
+        if accept is not None:
+            for _, _, pose, point in options[:max_accept_checks]:
+                if accept(pose):
+                    return pose, point
+        return options[0][2], options[0][3]
 
 
 def _unwrap(waypoints: np.ndarray) -> np.ndarray:
@@ -512,14 +550,15 @@ def moved_pose(pose: Sequence[float], forward: float, left: float,
 
 def clear_pose(planner: BasePlanner, mover: BasePlanner, pose: Sequence[float],
                reference: Sequence[float] | None = None, step: float = 0.05,
-               steps: int = 16) -> np.ndarray | None:
+               steps: int = 16, fallback: bool = True) -> np.ndarray | None:
     """The nearest pose (in ``step`` rings up to ``steps`` of them, ``CLEAR_DIRECTIONS`` and
     ``CLEAR_TURNS`` at each) that is free for ``planner`` and reached from ``pose`` in a
     straight line free for ``mover`` (the base alone), for a robot whose footprint overlaps
     furniture where it stands (after a place the stowed arm's part can). With ``reference``
     (where the robot started) the pose must also have a path there: the nearest free pose
     can be a pocket between a desk, a shelf and a wall that no path leaves. Falls back to
-    the nearest free pose when none is connected; None when none is free."""
+    the nearest free pose when none is connected (unless not ``fallback``); None when none
+    is free."""
     pose = np.asarray(pose, dtype=float)
     first = None
     for k in range(1, steps + 1):
@@ -531,6 +570,17 @@ def clear_pose(planner: BasePlanner, mover: BasePlanner, pose: Sequence[float],
             if reference is None:
                 return candidate
             first = candidate if first is None else first
-            if not isinstance(planner.plan(candidate, reference), PlanningFailure):
+            if planner.connected(candidate, reference) and not isinstance(
+                    planner.plan(candidate, reference), PlanningFailure):
                 return candidate
-    return first
+    return first if fallback else None
+
+
+def way_out(planner: BasePlanner, mover: BasePlanner, pose: Sequence[float],
+            reference: Sequence[float]) -> np.ndarray | None:
+    """A pose with a path to ``reference`` for ``planner``: ``pose`` itself, or the nearest
+    that ``clear_pose`` steps to from it; None where there is none."""
+    pose = np.asarray(pose, dtype=float)
+    if planner.pose_free(pose) and planner.connected(pose, reference):
+        return pose
+    return clear_pose(planner, mover, pose, reference=reference, fallback=False)

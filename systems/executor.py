@@ -55,6 +55,7 @@ from planning.navigation import (
     Footprint,
     moved_pose,
     time_base_path,
+    way_out,
 )
 from planning.obstacles import DepthView
 from planning.robot_model import RobotPlacement, base_limits
@@ -343,6 +344,14 @@ class Executor:
         # the free pose it was sent to: where the base stopped, a few mm off, may still
         # touch the obstacle on the planner's grid
         return candidate
+
+    def _can_leave(self, pose: np.ndarray) -> bool:
+        """Whether the robot, its arm stowed after a place from ``pose``, has a path back to
+        the start (``planning.navigation.way_out``). The carry's footprint, with the arm
+        raised over the tops, gets into gaps that the stowed arm, folded out over the right
+        side, does not get out of: seed 10's robot placed a candle from between a side
+        table, the desk and the wall, and no path left there."""
+        return way_out(self.planner, self._base_alone(), pose, self.home) is not None
 
     def _back_off(self, distance: float) -> float:
         """Straight back along the heading, as far as ``distance`` where the base stays
@@ -905,7 +914,8 @@ class Executor:
         for more in (0.0, 0.05, 0.1, 0.15):  # a little further when the front sticks out
             chosen = planner.place_pose(self.goal_top, self.config.grasp_reach + more,
                                         ARM_MOUNT_XY, prefer_xy=self.base_pose()[:2],
-                                        occupied_xy=occupied, clearance=radius + 0.08)
+                                        occupied_xy=occupied, clearance=radius + 0.08,
+                                        accept=self._can_leave)
             if not isinstance(chosen, PlanningFailure):
                 break
         if isinstance(chosen, PlanningFailure):

@@ -150,3 +150,83 @@ def test_getting_clear_prefers_a_free_pose_with_a_way_out_to_the_nearer_dead_end
     connected = clear_pose(planner, mover, here, reference=home)
     assert connected is not None and connected[0] > 0.3  # out into the room
     assert not isinstance(planner.plan(connected, home), PlanningFailure)
+    sealed = np.array([-0.4, 0.0, 0.0])  # in the pocket, which no path leaves
+    assert clear_pose(planner, mover, here, reference=sealed, fallback=False) is not None
+    walled_in = OccupancyGrid.from_boxes(ROOM + walls + [ObstacleBox((0.3, 0.0, 0.5),
+                                                                     (0.1, 0.9, 1.0))],
+                                         (-2.0, -2.0, 2.0, 2.0), 0.05)  # the gap closed
+    planner = BasePlanner(walled_in, Footprint(-0.2, 0.2, -0.2, 0.2))
+    mover = BasePlanner(walled_in, Footprint(-0.05, 0.05, -0.05, 0.05))
+    assert clear_pose(planner, mover, here, reference=home) is not None  # the nearest
+    assert clear_pose(planner, mover, here, reference=home, fallback=False) is None
+
+
+def test_connected_agrees_with_the_search() -> None:
+    """The component test says what A* finds: a path between free states, or none."""
+    from planning.navigation import Footprint
+
+    walls = [ObstacleBox((-0.85, 0.0, 0.5), (0.1, 0.9, 1.0)),  # a closed box in the room
+             ObstacleBox((0.0, 0.0, 0.5), (0.1, 0.9, 1.0)),
+             ObstacleBox((-0.4, 0.4, 0.5), (0.9, 0.1, 1.0)),
+             ObstacleBox((-0.4, -0.4, 0.5), (0.9, 0.1, 1.0))]
+    grid = OccupancyGrid.from_boxes(ROOM + walls + FURNITURE, (-2.0, -2.0, 2.0, 2.0), 0.05)
+    planner = BasePlanner(grid, Footprint(-0.15, 0.15, -0.15, 0.15))
+    rng = np.random.default_rng(3)
+    inside = np.array([-0.42, 0.0, 0.3])
+    poses = [inside]
+    while len(poses) < 14:
+        pose = np.array([*rng.uniform(-1.8, 1.8, 2), rng.uniform(-math.pi, math.pi)])
+        if planner.pose_free(pose) and planner.state_free(pose):
+            poses.append(pose)
+    outcomes = set()
+    for a, b in zip(poses[:-1], poses[1:]):
+        path = planner.plan(a, b)
+        joined = planner.connected(a, b)
+        outcomes.add(joined)
+        assert joined == (not isinstance(path, PlanningFailure)), (a, b, path)
+    assert outcomes == {True, False}  # the box's inside and the room both came up
+
+
+def test_place_pose_takes_the_nearest_pose_accept_takes() -> None:
+    planner = BasePlanner(_grid())
+    top = ObstacleBox((0.0, 0.0, 0.735), (1.2, 0.8, 0.03), 0.4, "table_top")
+    nearest, _ = planner.place_pose(top, 0.5, prefer_xy=(1.5, -1.5))
+    seen = []
+
+    def away_from_nearest(pose: np.ndarray) -> bool:
+        seen.append(pose)
+        return float(np.linalg.norm(pose[:2] - nearest[:2])) > 0.3
+
+    pose, point = planner.place_pose(top, 0.5, prefer_xy=(1.5, -1.5), accept=away_from_nearest)
+    assert np.linalg.norm(pose[:2] - nearest[:2]) > 0.3 and top.contains_xy(point[None])[0]
+    distances = [np.linalg.norm(p[:2] - [1.5, -1.5]) for p in seen]
+    assert distances == sorted(distances)  # checked nearest first
+    fallback, _ = planner.place_pose(top, 0.5, prefer_xy=(1.5, -1.5), accept=lambda pose: False)
+    assert np.allclose(fallback, nearest)
+
+
+def test_a_place_pose_in_a_pocket_the_stowed_arm_cannot_leave_has_no_way_out() -> None:
+    """build_workspace seed 10: the candle was placed from between the side table, the desk
+    and the north wall, where the carry's footprint (the arm raised over the tops) got in;
+    with the arm stowed, folded out over the right side, no path left, and the last two
+    sub-tasks failed. From 10 cm further south there is a way out."""
+    from planning.navigation import Footprint, way_out
+
+    t = 0.1  # the walls of the 6 x 5 m room
+    room = [ObstacleBox((3.0 + t / 2, 0.0, 1.2), (t, 5.0 + 2 * t, 2.4)),
+            ObstacleBox((-3.0 - t / 2, 0.0, 1.2), (t, 5.0 + 2 * t, 2.4)),
+            ObstacleBox((0.0, 2.5 + t / 2, 1.2), (6.0, t, 2.4)),
+            ObstacleBox((0.0, -2.5 - t / 2, 1.2), (6.0, t, 2.4))]
+    furniture = [ObstacleBox((2.45, 1.2, 0.375), (1.4, 0.7, 0.75), math.pi / 2, "desk"),
+                 ObstacleBox((0.9, -0.6, 0.375), (1.2, 0.8, 0.75), math.pi / 2, "table"),
+                 ObstacleBox((-0.6, 2.25, 0.6), (0.9, 0.35, 1.2), 0.0, "shelf"),
+                 ObstacleBox((0.9, 1.2, 0.275), (0.5, 0.5, 0.55), 0.0, "side_table"),
+                 ObstacleBox((-1.8, -2.15, 0.45), (1.8, 0.6, 0.9), 0.0, "counter")]
+    grid = OccupancyGrid.from_boxes(room + furniture, (-3.0 - t, -2.5 - t, 3.0 + t, 2.5 + t),
+                                    0.05)
+    planner = BasePlanner(grid)
+    mover = BasePlanner(grid, Footprint(-0.3, 0.3, -0.25, 0.25))  # the base alone
+    home = np.array([-0.6, -0.4, 0.0])
+    assert way_out(planner, mover, (1.625, 1.125, 0.197), home) is None
+    out = way_out(planner, mover, (1.625, 1.025, 0.197), home)
+    assert out is not None and not isinstance(planner.plan(out, home), PlanningFailure)
