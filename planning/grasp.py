@@ -330,6 +330,9 @@ def plan_grasps(
     return GraspPlan(reachable, counts, seconds)
 
 
+SIDE_APPROACH_SIN = math.sin(math.radians(45.0))  # approaches less steep than this: from the side
+
+
 def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
                           current: Sequence[float], *, grasps: Sequence[Grasp] = (),
                           distance: float = 0.5,
@@ -337,6 +340,7 @@ def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
                           extra: Sequence[float] = (0.0, 0.05, 0.1, 0.15, 0.2),
                           min_turn_deg: float = 40.0, min_shift: float = 0.1,
                           count: int = 3, visited: Sequence[Sequence[float]] = (),
+                          side_back: float = 0.15,
                           ) -> list[np.ndarray]:
     """Other free base poses to grasp the target from, best first, after a grasp failed.
 
@@ -344,7 +348,11 @@ def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
     collision-free but out of reach (best first; see :class:`UnreachableGrasps`) and comes
     from the side, poses facing along its approach with ``reference_xy`` (the arm's mount)
     ``distance`` (then 0.1 m more, 0.1 m less) behind the grasp point: the arm then reaches
-    straight out along it. Then poses facing the target from other headings (a view round
+    straight out along it. For an approach less than 45 degrees below level, ``side_back``
+    more first: the wrist then stands back along the approach, and from 0.5 m an approach
+    30 degrees down onto the top of a 10 cm pencil cup on a table was out of the arm's
+    reach for every heading left of the arm (build_workspace seed 7; from 0.57 m all were
+    in reach). Then poses facing the target from other headings (a view round
     occluders, onto another side of the object, with other unseen space), the smallest turn
     first, ``distance`` (or, where blocked, ``distance + extra[k]``) from it; last, the
     current heading from ``distance``, 0.1 m further and nearer. Every pose is on
@@ -390,8 +398,9 @@ def alternative_standoffs(planner: BasePlanner, target_xy: Sequence[float],
             continue
         h0 = int(round(math.atan2(side[1], side[0]) / planner.bin_width))
         point = grasp.pose.translation()[:2]
-        any(take(free_pose(point, h, more)) for more in (0.0, 0.1, -0.1)
-            for h in (h0, h0 - 1, h0 + 1))
+        mores = (0.0, 0.1, -0.1) if grasp.approach[2] < -SIDE_APPROACH_SIN else (
+            side_back, 0.1, 0.0, -0.1)
+        any(take(free_pose(point, h, more)) for more in mores for h in (h0, h0 - 1, h0 + 1))
     h_now = int(round(float(current[2]) / planner.bin_width))
     order = sorted(range(bins), key=lambda h: turn(h * planner.bin_width, float(current[2])))
     for h in order:

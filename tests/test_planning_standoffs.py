@@ -19,10 +19,12 @@ from planning.grasp import (
     gripper_boxes_world,
     plan_grasps,
 )
+from planning.ik import IkConfig, solve_ik
 from planning.navigation import ARM_MOUNT_XY, BasePlanner, OccupancyGrid
 from planning.obstacles import ObstacleBox, boxes_overlap
 from planning.robot_model import RobotPlacement
 from planning.scene import PlanningScene
+from systems.scenario import STOW_ARM_POSTURE
 from tests.test_planning_grasp import TABLE, TABLE_TOP, posed_mesh, view_cloud
 
 WALLS = [ObstacleBox((2.55, 0.0, 1.2), (0.1, 4.2, 2.4)), ObstacleBox((-2.55, 0.0, 1.2),
@@ -101,10 +103,10 @@ def test_grasp_facing_standoff_looks_along_the_approach() -> None:
         pose = poses[0]
         assert planner.pose_free(pose) and planner.state_free(pose)
         assert _turn(pose[2], yaw) <= 2 * math.pi / 32 + 1e-9  # within a heading bin
-        # the arm's mount 0.5 m (where blocked 0.6 or 0.4 m) behind the grasp point along
-        # the approach, on the 5 cm lattice
+        # a level approach: the arm's mount 0.65 m (where blocked 0.6, 0.5 or 0.4 m) behind
+        # the grasp point along the approach, on the 5 cm lattice
         behind = grasp.pose.translation()[:2] - _mount(pose)
-        assert 0.35 < np.linalg.norm(behind) < 0.66
+        assert 0.35 < np.linalg.norm(behind) < 0.69
         assert _turn(math.atan2(behind[1], behind[0]), yaw) < 0.3
 
 
@@ -146,3 +148,37 @@ def test_a_board_above_the_object_leaves_grasps_from_the_side() -> None:
         for name, centre, R, half in gripper_boxes_world(grasp.pose, grasp.opening, 0.10):
             assert not boxes_overlap(centre, R, half, np.asarray(board.center),
                                      board.rotation(), board.half), name
+
+
+def test_a_grasp_from_the_side_out_of_reach_gets_a_standoff_further_back() -> None:
+    """build_workspace seed 7: with the arm's mount 0.49 m from a 10 cm pencil cup on a
+    table, grasps approaching 30 degrees down onto its top from left of the arm had no IK
+    solution, and the grasp-facing poses at 0.5 m gave none either. From 0.15 m further
+    back along the approach the arm reaches it; a steeper approach keeps 0.5 m."""
+    planner = BasePlanner(OccupancyGrid.from_boxes(WALLS, (-2.5, -2.0, 2.5, 2.0), 0.05))
+    current = np.array([-0.2, -0.6, 1.375])
+    point = np.array([-0.065, 0.015, 0.83])  # 0.49 m from the mount, straight ahead
+
+    def grasp(elevation_deg: float) -> Grasp:
+        yaw = math.atan2(*(point[:2] - _mount(current))[::-1]) + math.radians(20.0)
+        e = math.radians(elevation_deg)
+        z = np.array([math.cos(e) * math.cos(yaw), math.cos(e) * math.sin(yaw), -math.sin(e)])
+        y = np.cross(z, [0.0, 0.0, 1.0])
+        y /= np.linalg.norm(y)
+        R = RotationMatrix(np.column_stack([np.cross(y, z), y, z]))
+        return Grasp(RigidTransform(R, point), 0.08, 0.1, 1.0, np.vstack([point, point]), 1.0)
+
+    def reachable(pose: np.ndarray, g: Grasp) -> bool:
+        scene = PlanningScene(RobotPlacement.mobile(*pose, 0.7), [])
+        q = solve_ik(scene, g.pose, g.opening, np.array(STOW_ARM_POSTURE), IkConfig(),
+                     np.random.default_rng(0))
+        return not hasattr(q, "reason")
+
+    side = grasp(30.0)
+    assert not reachable(current, side)
+    pose = alternative_standoffs(planner, point[:2], current, grasps=[side], count=1)[0]
+    assert 0.6 < np.linalg.norm(point[:2] - _mount(pose)) < 0.69
+    assert reachable(pose, side)
+    steep = grasp(60.0)
+    pose = alternative_standoffs(planner, point[:2], current, grasps=[steep], count=1)[0]
+    assert np.linalg.norm(point[:2] - _mount(pose)) < 0.56
