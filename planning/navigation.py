@@ -196,16 +196,25 @@ class BasePlanner:
         return hits > 0.5
 
     def connected(self, a: Sequence[float], b: Sequence[float]) -> bool:
-        """Whether the grid search gets from pose ``a`` to pose ``b``: both states free and
-        in one component of the free states under its moves (to the 8 neighbouring cells at
+        """Whether the grid search gets from pose ``a`` to pose ``b``: their states (or, as
+        ``plan`` takes them where blocked, the nearest free heading in the same cell) lie in
+        one component of the free states under its moves (to the 8 neighbouring cells at
         one heading, or one heading bin on the spot). A test, no search: a robot whose
         stowed arm fits through a gap only turned one way can be in a pocket that no path
         leaves, and a failed A* costs all its expansions to find that out."""
-        if not (self.state_free(a) and self.state_free(b)):
+        states = [self._search_state(a), self._search_state(b)]
+        if None in states:
             return False
         labels = self._component_labels()
-        (ra, ca), (rb, cb) = self.grid.cell(a[:2]), self.grid.cell(b[:2])
-        return bool(labels[self.yaw_bin(a[2]), ra, ca] == labels[self.yaw_bin(b[2]), rb, cb])
+        (ra, ca, ha), (rb, cb, hb) = states
+        return bool(labels[ha, ra, ca] == labels[hb, rb, cb])
+
+    def _search_state(self, pose: Sequence[float]) -> tuple[int, int, int] | None:
+        row, col = self.grid.cell(pose[:2])
+        if not self.grid.inside(row, col):
+            return None
+        state = (row, col, self.yaw_bin(pose[2]))
+        return self._nearest_free_bin(state) if self.blocked[state[2], row, col] else state
 
     def _component_labels(self) -> np.ndarray:
         if self._components is None:
@@ -271,6 +280,11 @@ class BasePlanner:
             g_state = self._nearest_free_bin(g_state)
         if s_state is None or g_state is None:
             return PlanningFailure("unreachable", "start or goal has no free heading cell")
+        labels = self._component_labels()
+        if labels[s_state[2], s_state[0], s_state[1]] != labels[g_state[2], g_state[0],
+                                                                g_state[1]]:
+            return PlanningFailure("no_path", "the goal is not connected to the start (no "
+                                              "way through for the footprint)")
         heuristic = self._distance_field(g_cell)
         if not np.isfinite(heuristic[s_cell]):
             return PlanningFailure("no_path", "the goal is not connected to the start")

@@ -161,30 +161,53 @@ def test_getting_clear_prefers_a_free_pose_with_a_way_out_to_the_nearer_dead_end
     assert clear_pose(planner, mover, here, reference=home, fallback=False) is None
 
 
-def test_connected_agrees_with_the_search() -> None:
-    """The component test says what A* finds: a path between free states, or none."""
+def _reachable_states(planner: BasePlanner, pose: np.ndarray) -> set:
+    """Breadth-first over the free states with A*'s moves (8 neighbours at one heading, one
+    heading bin on the spot, headings wrapping round): an independent reference."""
+    from collections import deque
+
+    bins, rows, cols = planner.blocked.shape
+    start = (*planner.grid.cell(pose[:2]), planner.yaw_bin(pose[2]))
+    seen, queue = {start}, deque([start])
+    while queue:
+        r, c, h = queue.popleft()
+        steps = [(r, c, (h + 1) % bins), (r, c, (h - 1) % bins)]
+        steps += [(r + dr, c + dc, h) for dr in (-1, 0, 1) for dc in (-1, 0, 1)]
+        for rr, cc, hh in steps:
+            if (0 <= rr < rows and 0 <= cc < cols and (rr, cc, hh) not in seen
+                    and not planner.blocked[hh, rr, cc]):
+                seen.add((rr, cc, hh))
+                queue.append((rr, cc, hh))
+    return seen
+
+
+def test_connected_agrees_with_a_search_of_the_free_states_and_with_the_planner() -> None:
     from planning.navigation import Footprint
 
     walls = [ObstacleBox((-0.85, 0.0, 0.5), (0.1, 0.9, 1.0)),  # a closed box in the room
              ObstacleBox((0.0, 0.0, 0.5), (0.1, 0.9, 1.0)),
              ObstacleBox((-0.4, 0.4, 0.5), (0.9, 0.1, 1.0)),
              ObstacleBox((-0.4, -0.4, 0.5), (0.9, 0.1, 1.0))]
-    grid = OccupancyGrid.from_boxes(ROOM + walls + FURNITURE, (-2.0, -2.0, 2.0, 2.0), 0.05)
+    grid = OccupancyGrid.from_boxes(ROOM + walls + [SHELF], (-2.0, -2.0, 2.0, 2.0), 0.05)
     planner = BasePlanner(grid, Footprint(-0.15, 0.15, -0.15, 0.15))
+    inside, room = np.array([-0.42, 0.0, 0.3]), np.array([1.2, -1.2, 0.0])
+    assert planner.state_free(inside) and planner.state_free(room)
+    reachable = [_reachable_states(planner, inside), _reachable_states(planner, room)]
     rng = np.random.default_rng(3)
-    inside = np.array([-0.42, 0.0, 0.3])
-    poses = [inside]
-    while len(poses) < 14:
+    poses = [inside, room]
+    while len(poses) < 40:
         pose = np.array([*rng.uniform(-1.8, 1.8, 2), rng.uniform(-math.pi, math.pi)])
-        if planner.pose_free(pose) and planner.state_free(pose):
+        if planner.state_free(pose):
             poses.append(pose)
-    outcomes = set()
+    for pose in poses:
+        state = (*planner.grid.cell(pose[:2]), planner.yaw_bin(pose[2]))
+        for origin, states in zip((inside, room), reachable):
+            assert planner.connected(origin, pose) == (state in states), pose
     for a, b in zip(poses[:-1], poses[1:]):
-        path = planner.plan(a, b)
-        joined = planner.connected(a, b)
-        outcomes.add(joined)
-        assert joined == (not isinstance(path, PlanningFailure)), (a, b, path)
-    assert outcomes == {True, False}  # the box's inside and the room both came up
+        if planner.pose_free(a) and planner.pose_free(b):
+            path = planner.plan(a, b)
+            assert planner.connected(a, b) == (not isinstance(path, PlanningFailure)), path
+    assert not planner.connected(inside, room)
 
 
 def test_place_pose_takes_the_nearest_pose_accept_takes() -> None:
