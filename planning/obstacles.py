@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 
 @dataclass(frozen=True)
@@ -113,6 +114,7 @@ def cloud_to_boxes(
     shadow_depth: float = 0.0,
     floor: float = 0.0,
     merge_tolerance: float | None = None,
+    clear_of: np.ndarray | None = None,
     name: str = "voxels",
 ) -> list[ObstacleBox]:
     """Occupied voxel columns of a world-frame cloud, as axis-aligned boxes.
@@ -121,7 +123,10 @@ def cloud_to_boxes(
     ``shadow_depth`` > 0 (with ``viewpoint``) also fills that far behind every voxel along
     the camera ray; ``fill_down`` extends each column to the known surface (or ``floor``)
     beneath it. Neighbouring columns whose ends differ by at most ``merge_tolerance``
-    (default: one voxel) merge into one box.
+    (default: one voxel) merge into one box. Voxels whose centres lie within half a voxel
+    of the convex hull of ``clear_of`` (another object's points, seen in the same view)
+    are left out: that space is the object's, and a neighbour's shadow or its coarse voxels
+    there made the object's own hull collide where it stood.
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
@@ -143,6 +148,10 @@ def cloud_to_boxes(
         if known:
             extra = drop_known(extra, known, 0.0)
         keys = np.unique(np.vstack([keys, np.floor(extra / v).astype(np.int64)]), axis=0)
+    if clear_of is not None and len(keys):
+        keys = keys[~_near_hull((keys + 0.5) * v, clear_of, 0.5 * v)]
+        if len(keys) == 0:
+            return []
     columns: dict[tuple[int, int], list[int]] = {}
     for i, j, k in keys:
         entry = columns.setdefault((int(i), int(j)), [int(k), int(k)])
@@ -163,6 +172,17 @@ def cloud_to_boxes(
                                  ((i1 - i0 + 1) * v, (j1 - j0 + 1) * v, max(hi - lo, 1e-3)),
                                  0.0, f"{name}_{n}"))
     return boxes
+
+
+def _near_hull(points: np.ndarray, hull_points: np.ndarray, margin: float) -> np.ndarray:
+    """Per point, whether it lies inside the convex hull of ``hull_points`` grown by
+    ``margin`` (by its facet planes); none where the hull is flat or too small."""
+    try:
+        hull = ConvexHull(np.asarray(hull_points, dtype=float).reshape(-1, 3))
+    except (QhullError, ValueError):
+        return np.zeros(len(points), dtype=bool)
+    signed = points @ hull.equations[:, :3].T + hull.equations[:, 3]
+    return np.max(signed, axis=1) <= margin
 
 
 def _merge_columns(ij: np.ndarray, z_low: np.ndarray, z_high: np.ndarray,

@@ -152,7 +152,7 @@ def pick_scene(placement: RobotPlacement, known: list[ObstacleBox],
                                        within=(centre, PICK_SCENE_RADIUS))
     clutter = cloud_to_boxes(np.vstack([scene_points, hidden]), 0.02, known=known,
                              viewpoint=target.viewpoint, shadow_depth=CLUTTER_SHADOW,
-                             name="clutter")
+                             clear_of=target.object_points, name="clutter")
     target_boxes = cloud_to_boxes(target.object_points, 0.02, known=known, known_margin=0.003,
                                   viewpoint=target.viewpoint, shadow_depth=0.02, name="target")
     return PlanningScene(placement, known, clutter, target_boxes)

@@ -25,6 +25,35 @@ def test_voxel_columns_cover_the_cloud_and_reach_the_table() -> None:
     assert len(boxes) < 60  # 11 x 6 columns merged into a few boxes
 
 
+def test_no_voxel_of_a_neighbour_or_its_shadow_reaches_into_the_targets_hull() -> None:
+    """A bowl's front seen from the camera, 1 cm before a cup: its shadow, and its 2 cm
+    voxels, reached 13 mm into the cup's hull (build_workspace seed 7), so the cup held in
+    the fingers collided where it stood and no lift was planned. With the cup's points as
+    ``clear_of`` none does; the bowl's own surface stays covered."""
+    rng = np.random.default_rng(1)
+    viewpoint = np.array([-0.8, 0.0, 1.4])
+    angle = rng.uniform(0.0, 2 * np.pi, 6000)
+    height = rng.uniform(0.0, 0.1, 6000)
+    cup = np.column_stack([0.3 + 0.04 * np.cos(angle), 0.04 * np.sin(angle), 0.75 + height])
+    cup = cup[(cup - [0.3, 0.0, 0.0])[:, 0] < 0.0]  # its front half, seen from the camera
+    bowl = np.column_stack([np.full(1500, 0.25), rng.uniform(-0.05, 0.05, 1500),
+                            rng.uniform(0.75, 0.81, 1500)])  # the bowl's wall facing the camera
+
+    def overlap(boxes: list[ObstacleBox]) -> float:
+        inside = (cup - [0.3, 0.0, 0.0]) * 0.8 + [0.3, 0.0, 0.0]  # well inside the hull
+        return max((float(box.contains(inside, 0.0).mean()) for box in boxes), default=0.0)
+
+    plain = cloud_to_boxes(bowl, 0.02, known=[TABLE], viewpoint=viewpoint, shadow_depth=0.1)
+    assert overlap(plain) > 0
+    cleared = cloud_to_boxes(bowl, 0.02, known=[TABLE], viewpoint=viewpoint,
+                             shadow_depth=0.1, clear_of=cup)
+    assert overlap(cleared) == 0
+    covered = np.zeros(len(bowl), dtype=bool)
+    for box in cleared:
+        covered |= box.contains(bowl, 1e-9)
+    assert covered.mean() > 0.95
+
+
 def test_box_overlap_agrees_with_sampling() -> None:
     rng = np.random.default_rng(1)
     for _ in range(200):
