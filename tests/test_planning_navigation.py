@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
@@ -12,9 +13,12 @@ from planning.navigation import (
     HEAD_CAMERA_XY,
     ROBOT_FOOTPRINT,
     BasePlanner,
+    Footprint,
     OccupancyGrid,
+    clear_pose,
     plan_base_path,
     time_base_path,
+    way_out,
 )
 from planning.obstacles import ObstacleBox, boxes_overlap
 from planning.robot_model import RobotPlacement
@@ -132,8 +136,6 @@ def test_getting_clear_prefers_a_free_pose_with_a_way_out_to_the_nearer_dead_end
     """The robot stands in a gap the base alone fits through but its whole footprint does
     not; behind the gap lies a closed pocket. Stepping back reaches the pocket first, but no
     path leaves it; with the start as reference the pose in the open room is chosen."""
-    from planning.navigation import Footprint, clear_pose
-
     walls = [ObstacleBox((0.0, 0.325, 0.5), (0.1, 0.25, 1.0)),  # the gap's two sides
              ObstacleBox((0.0, -0.325, 0.5), (0.1, 0.25, 1.0)),
              ObstacleBox((-0.85, 0.0, 0.5), (0.1, 0.9, 1.0)),   # the pocket behind it
@@ -164,8 +166,6 @@ def test_getting_clear_prefers_a_free_pose_with_a_way_out_to_the_nearer_dead_end
 def _reachable_states(planner: BasePlanner, pose: np.ndarray) -> set:
     """Breadth-first over the free states with A*'s moves (8 neighbours at one heading, one
     heading bin on the spot, headings wrapping round): an independent reference."""
-    from collections import deque
-
     bins, rows, cols = planner.blocked.shape
     start = (*planner.grid.cell(pose[:2]), planner.yaw_bin(pose[2]))
     seen, queue = {start}, deque([start])
@@ -182,8 +182,6 @@ def _reachable_states(planner: BasePlanner, pose: np.ndarray) -> set:
 
 
 def test_connected_agrees_with_a_search_of_the_free_states_and_with_the_planner() -> None:
-    from planning.navigation import Footprint
-
     walls = [ObstacleBox((-0.85, 0.0, 0.5), (0.1, 0.9, 1.0)),  # a closed box in the room
              ObstacleBox((0.0, 0.0, 0.5), (0.1, 0.9, 1.0)),
              ObstacleBox((-0.4, 0.4, 0.5), (0.9, 0.1, 1.0)),
@@ -233,8 +231,6 @@ def test_a_place_pose_in_a_pocket_the_stowed_arm_cannot_leave_has_no_way_out() -
     and the north wall, where the carry's footprint (the arm raised over the tops) got in;
     with the arm stowed, folded out over the right side, no path left, and the last two
     sub-tasks failed. From 10 cm further south there is a way out."""
-    from planning.navigation import Footprint, way_out
-
     t = 0.1  # the walls of the 6 x 5 m room
     room = [ObstacleBox((3.0 + t / 2, 0.0, 1.2), (t, 5.0 + 2 * t, 2.4)),
             ObstacleBox((-3.0 - t / 2, 0.0, 1.2), (t, 5.0 + 2 * t, 2.4)),
