@@ -271,13 +271,7 @@ class BasePlanner:
                 return PlanningFailure("unreachable",
                                        f"the {name} pose ({pose[0]:.2f}, {pose[1]:.2f}) "
                                        "puts the robot into an obstacle")
-        s_cell, g_cell = self.grid.cell(start[:2]), self.grid.cell(goal[:2])
-        s_state = (*s_cell, self.yaw_bin(start[2]))
-        g_state = (*g_cell, self.yaw_bin(goal[2]))
-        if self.blocked[s_state[2], s_state[0], s_state[1]]:
-            s_state = self._nearest_free_bin(s_state)
-        if self.blocked[g_state[2], g_state[0], g_state[1]]:
-            g_state = self._nearest_free_bin(g_state)
+        s_state, g_state = self._search_state(start), self._search_state(goal)
         if s_state is None or g_state is None:
             return PlanningFailure("unreachable", "start or goal has no free heading cell")
         labels = self._component_labels()
@@ -285,9 +279,8 @@ class BasePlanner:
                                                                 g_state[1]]:
             return PlanningFailure("no_path", "the goal is not connected to the start (no "
                                               "way through for the footprint)")
-        heuristic = self._distance_field(g_cell)
-        if not np.isfinite(heuristic[s_cell]):
-            return PlanningFailure("no_path", "the goal is not connected to the start")
+        # one component: the distance field through cells free at some heading is finite
+        heuristic = self._distance_field(self.grid.cell(goal[:2]))
         states, expansions = self._astar(s_state, g_state, heuristic)
         if states is None:
             return PlanningFailure("no_path", f"A* found no path ({expansions} expansions)")
@@ -584,8 +577,8 @@ def clear_pose(planner: BasePlanner, mover: BasePlanner, pose: Sequence[float],
             if reference is None:
                 return candidate
             first = candidate if first is None else first
-            if planner.connected(candidate, reference) and not isinstance(
-                    planner.plan(candidate, reference), PlanningFailure):
+            # (plan answers at once where the components differ)
+            if not isinstance(planner.plan(candidate, reference), PlanningFailure):
                 return candidate
     return first if fallback else None
 

@@ -149,7 +149,9 @@ def cloud_to_boxes(
             extra = drop_known(extra, known, 0.0)
         keys = np.unique(np.vstack([keys, np.floor(extra / v).astype(np.int64)]), axis=0)
     if clear_of is not None and len(keys):
-        keys = keys[~_near_hull((keys + 0.5) * v, clear_of, 0.5 * v)]
+        inside = within_hull((keys + 0.5) * v, clear_of, 0.5 * v)
+        if inside is not None:
+            keys = keys[~inside]
         if len(keys) == 0:
             return []
     columns: dict[tuple[int, int], list[int]] = {}
@@ -174,14 +176,15 @@ def cloud_to_boxes(
     return boxes
 
 
-def _near_hull(points: np.ndarray, hull_points: np.ndarray, margin: float) -> np.ndarray:
+def within_hull(points: np.ndarray, hull_points: np.ndarray, margin: float
+                ) -> np.ndarray | None:
     """Per point, whether it lies inside the convex hull of ``hull_points`` grown by
-    ``margin`` (by its facet planes); none where the hull is flat or too small."""
+    ``margin`` (by its facet planes); None where those points span no volume."""
     try:
         hull = ConvexHull(np.asarray(hull_points, dtype=float).reshape(-1, 3))
     except (QhullError, ValueError):
-        return np.zeros(len(points), dtype=bool)
-    signed = points @ hull.equations[:, :3].T + hull.equations[:, 3]
+        return None
+    signed = points @ hull.equations[:, :3].T + hull.equations[:, 3]  # |n| = 1, <= 0 inside
     return np.max(signed, axis=1) <= margin
 
 

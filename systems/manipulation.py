@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import RigidTransform
-from scipy.spatial import ConvexHull, QhullError, cKDTree
+from scipy.spatial import cKDTree
 
 from planning.arm_motion import (
     ArmSegment,
@@ -37,7 +37,7 @@ from planning.failures import PlanningFailure
 from planning.grasp import Grasp
 from planning.ik import IkConfig, solve_ik, translated
 from planning.navigation import ARM_MOUNT_XY
-from planning.obstacles import DepthView, ObstacleBox, cloud_to_boxes
+from planning.obstacles import DepthView, ObstacleBox, cloud_to_boxes, within_hull
 from planning.robot_model import RobotPlacement
 from planning.scene import PlanningScene
 from planning.timing import TimingConfig
@@ -254,13 +254,11 @@ def without_held_object(cloud: np.ndarray, held_points: np.ndarray,
     held_points = np.asarray(held_points, float).reshape(-1, 3)
     if not len(cloud) or not len(held_points):
         return cloud
-    try:
-        equations = ConvexHull(held_points).equations  # n . x + d <= 0 inside, |n| = 1
-        outside = (cloud @ equations[:, :3].T + equations[:, 3]).max(axis=1) > margin
-    except (QhullError, ValueError):
+    inside = within_hull(cloud, held_points, margin)
+    if inside is None:  # flat: within ``margin`` of its points
         distance, _ = cKDTree(held_points).query(cloud, distance_upper_bound=margin)
-        outside = ~np.isfinite(distance)
-    return cloud[outside]
+        inside = np.isfinite(distance)
+    return cloud[~inside]
 
 
 def held_in_new_scene(held: HeldObject, X_WG_now: RigidTransform) -> HeldObject:
