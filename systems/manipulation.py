@@ -47,6 +47,13 @@ from planning.timing import TimingConfig
 UNSEEN_HEIGHT = 0.3
 PICK_SCENE_RADIUS = 0.9  # m round the target: what the grasp's planning scene holds
 CLUTTER_SHADOW = 0.10
+# Seen clutter this far (m, horizontally) beyond the target's radius is voxelised at
+# CLUTTER_FINE_VOXEL instead of CLUTTER_VOXEL: the fingers and palm work within it, and a
+# 2 cm voxel of a pencil cup 9 cm from a pen took the palm's clearance from every IK solution
+# (seed 8).
+CLUTTER_VOXEL = 0.02
+CLUTTER_FINE_VOXEL = 0.01
+CLUTTER_FINE_RADIUS = 0.12
 # Joint velocity and acceleration limits are scaled by this while holding an object.
 HOLDING_RATE_SCALE = 0.4
 # Shallow grasps: a centimetre of lever about the pads counts as much as a millimetre of pad
@@ -144,18 +151,33 @@ def rank_for_holding(grasps: list[Grasp], points: np.ndarray, deep: float = 0.03
 def pick_scene(placement: RobotPlacement, known: list[ObstacleBox],
                target: PerceivedTarget) -> PlanningScene:
     """The planning scene at the grasp pose from one view (see module docstring)."""
-    centre = target.centroid
-    near = np.linalg.norm(target.scene_points[:, :2] - centre[:2], axis=1) < PICK_SCENE_RADIUS
-    scene_points = target.scene_points[near]
-    hidden = target.view.unknown_above(target.support, UNSEEN_HEIGHT,
-                                       keep_out=(centre, target.radius + 0.08),
-                                       within=(centre, PICK_SCENE_RADIUS))
-    clutter = cloud_to_boxes(np.vstack([scene_points, hidden]), 0.02, known=known,
-                             viewpoint=target.viewpoint, shadow_depth=CLUTTER_SHADOW,
-                             clear_of=target.object_points, name="clutter")
     target_boxes = cloud_to_boxes(target.object_points, 0.02, known=known, known_margin=0.003,
                                   viewpoint=target.viewpoint, shadow_depth=0.02, name="target")
-    return PlanningScene(placement, known, clutter, target_boxes)
+    return PlanningScene(placement, known, pick_clutter(target, known), target_boxes)
+
+
+def pick_clutter(target: PerceivedTarget, known: list[ObstacleBox]) -> list[ObstacleBox]:
+    """Voxel columns of what lies round the target: seen clutter with its shadow, and space
+    the view did not see; fine voxels in a ring round the target, where the hand works,
+    coarse ones beyond (out to PICK_SCENE_RADIUS)."""
+    centre = target.centroid
+    distance = np.linalg.norm(target.scene_points[:, :2] - centre[:2], axis=1)
+    fine_radius = target.radius + CLUTTER_FINE_RADIUS
+    fine = distance < fine_radius
+    coarse = ~fine & (distance < PICK_SCENE_RADIUS)
+    clutter = []
+    for points, (inner, outer), voxel, name in (
+            (target.scene_points[coarse], (fine_radius, PICK_SCENE_RADIUS), CLUTTER_VOXEL,
+             "clutter"),
+            (target.scene_points[fine], (target.radius + 0.08, fine_radius), CLUTTER_FINE_VOXEL,
+             "clutter_fine")):
+        # unseen space on a lattice of the voxels' own size: coarser points left holes
+        hidden = target.view.unknown_above(target.support, UNSEEN_HEIGHT, step=voxel,
+                                           keep_out=(centre, inner), within=(centre, outer))
+        clutter += cloud_to_boxes(np.vstack([points, hidden]), voxel, known=known,
+                                  viewpoint=target.viewpoint, shadow_depth=CLUTTER_SHADOW,
+                                  clear_of=target.object_points, name=name)
+    return clutter
 
 
 def place_scene(placement: RobotPlacement, known: list[ObstacleBox],
