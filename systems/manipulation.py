@@ -300,46 +300,69 @@ def plan_place(scene: PlanningScene, q_start: np.ndarray, width: float, opening:
                max_poses: int = 4) -> ArmPlan | PlanningFailure:
     """Pre-place, lower, (open), retreat and stow from the carry posture at the goal, for
     the first place pose (lift height x yaw about the vertical) that works end to end; the
-    stow segment is left out where the stow posture collides from this base pose."""
-    reasons = []
-    for height in (config.lift_height, 0.5 * config.lift_height):
-        for yaw_deg in config.place_yaws_deg:
+    stow segment is left out where the stow posture collides from this base pose.
+
+    Place poses the carry posture reaches by a straight move are tried first (those it does
+    not cost an IK solution each), then the others with RRT-Connect to the pre-place
+    (``max_poses`` failures in each pass at most): a random path swings the held object
+    round (a pen pinched 3.8 cm off its middle rose 0.7 m on one, tipped 24 degrees and fell
+    out, build_workspace seed 8), a straight one keeps its orientation."""
+    q_now = scene.full_q(np.asarray(q_start, float), width)
+    poses = [(height, math.radians(yaw_deg))
+             for height in (config.lift_height, 0.5 * config.lift_height)
+             for yaw_deg in config.place_yaws_deg]
+    reached: set[int] = set()  # poses planned on from a straight pre-place move
+    blocked: dict[int, np.ndarray] = {}  # pre-place IK solutions no straight move reached
+    failures: list[PlanningFailure] = []
+    for straight_only in (True, False):
+        reasons = []
+        for k, (height, yaw) in enumerate(poses):
+            if len(reasons) >= max_poses:
+                break
+            if k in reached:
+                continue
             set_mode(scene, "holding", held)
             X_place = place_pose(held.X_WG, held.points, place_xy, surface_z, config.place_drop,
-                                 math.radians(yaw_deg), held.support_z)
-            q_pre = solve_ik(scene, translated(X_place, [0.0, 0.0, height]), width,
-                             np.asarray(q_start, float), IkConfig(), rng)
-            if isinstance(q_pre, PlanningFailure):
-                continue
-            plan = _place_with(scene, q_start, width, opening, held, X_place, q_pre, q_stow,
-                               limits, rng, config)
+                                 yaw, held.support_z)
+            if k in blocked:  # its straight move failed in the first pass
+                to_pre = rrt_connect(scene, q_now, blocked[k], config, rng)
+            else:
+                q_pre = solve_ik(scene, translated(X_place, [0.0, 0.0, height]), width,
+                                 np.asarray(q_start, float), IkConfig(), rng)
+                if isinstance(q_pre, PlanningFailure):
+                    continue
+                to_pre = cartesian_move(scene, q_now, scene.tcp_pose(q_pre), width, config, rng)
+                if not isinstance(to_pre, PlanningFailure):
+                    reached.add(k)
+                elif straight_only:
+                    blocked[k] = q_pre
+                    continue
+                else:
+                    to_pre = rrt_connect(scene, q_now, q_pre, config, rng)
+            if isinstance(to_pre, PlanningFailure):
+                plan = PlanningFailure(to_pre.kind, f"to pre-place: {to_pre.reason}")
+            else:
+                plan = _place_with(scene, to_pre, width, opening, held, X_place, q_stow,
+                                   limits, rng, config)
             set_mode(scene, "free")
             if isinstance(plan, ArmPlan):
                 plan.place_xy = place_xy
                 return plan
             reasons.append(plan)
-            if len(reasons) >= max_poses:
-                break
-        if len(reasons) >= max_poses:
-            break
+        failures += reasons
     set_mode(scene, "free")
-    if not reasons:
+    if not failures:
         return PlanningFailure("unreachable", "no reachable place pose")
-    return PlanningFailure(reasons[0].kind, f"{len(reasons)} place poses tried; first: "
-                                            f"{reasons[0].reason}")
+    return PlanningFailure(failures[0].kind, f"{len(failures)} place poses tried; first: "
+                                             f"{failures[0].reason}")
 
 
-def _place_with(scene: PlanningScene, q_start: np.ndarray, width: float, opening: float,
-                held: HeldObject, X_place: RigidTransform, q_pre: np.ndarray,
-                q_stow: np.ndarray, limits, rng: np.random.Generator,
-                config: MotionConfig) -> ArmPlan | PlanningFailure:
+def _place_with(scene: PlanningScene, to_pre: np.ndarray, width: float, opening: float,
+                held: HeldObject, X_place: RigidTransform, q_stow: np.ndarray, limits,
+                rng: np.random.Generator, config: MotionConfig) -> ArmPlan | PlanningFailure:
+    """The place from the path to the pre-place pose on: lower, open, retreat, stow."""
     set_mode(scene, "holding", held)
-    q_now = scene.full_q(np.asarray(q_start, float), width)
-    to_pre = cartesian_move(scene, q_now, scene.tcp_pose(q_pre), width, config, rng)
-    if isinstance(to_pre, PlanningFailure):  # straight keeps the orientation (see pick)
-        to_pre = rrt_connect(scene, q_now, q_pre, config, rng)
-    if isinstance(to_pre, PlanningFailure):
-        return PlanningFailure(to_pre.kind, f"to pre-place: {to_pre.reason}")
+    q_pre = to_pre[-1]
     lower = cartesian_move(scene, q_pre, X_place, width, config, rng)
     if isinstance(lower, PlanningFailure):
         return PlanningFailure(lower.kind, f"lower: {lower.reason}")

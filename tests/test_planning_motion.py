@@ -166,3 +166,47 @@ def test_the_stow_after_a_place_goes_round_the_object_set_down() -> None:
     stow = plan.segments[-1]
     for arm_q in sample_trajectory(stow.timed.trajectory, 0.02):
         assert _min_distance(check, check.full_q(arm_q, stow.width)) > 0.004
+
+
+def test_a_place_pose_reached_straight_wins_over_an_rrt_to_the_first(monkeypatch) -> None:
+    """Where the straight move to the first place pose's pre-place is blocked (here: made
+    to fail), the place takes another pose that the carry posture reaches straight, not an
+    RRT-Connect path to the first: on such a path a pen swung round and fell out."""
+    import systems.manipulation as manipulation
+
+    size = np.array([0.06, 0.06, 0.18])
+    grid = np.linspace(-0.5, 0.5, 6)
+    points = np.array([[x, y, z] for x in grid for y in grid for z in (0.0, 1.0)]) * size \
+        + [0.5, 0.0, TABLE_TOP]
+    X_WG = RigidTransform(DOWN, [0.5, 0.0, TABLE_TOP + size[2] - 0.02])
+    held = HeldObject(points, X_WG, TABLE_TOP)
+    scene = manipulation.place_scene(PLACEMENT, [TABLE], np.zeros((0, 3)), VIEWPOINT)
+    lifted = solve_ik(scene, translated(X_WG, [0.0, 0.0, 0.12]), 0.06, ARM_READY_POSTURE)
+    assert not isinstance(lifted, PlanningFailure), lifted
+    q_carry = scene.full_q(scene.arm_q(lifted), 0.06)
+    straight, rrt_from_carry = [], []
+    real_cartesian, real_rrt = manipulation.cartesian_move, manipulation.rrt_connect
+
+    def cartesian(scene_, q, X, width, config, rng):
+        if np.allclose(q, q_carry):
+            straight.append(X)
+            if len(straight) == 1:
+                return PlanningFailure("no_path", "blocked by the test")
+        return real_cartesian(scene_, q, X, width, config, rng)
+
+    def rrt(scene_, q_a, q_b, config, rng):
+        if np.allclose(q_a, q_carry):
+            rrt_from_carry.append(q_b)
+        return real_rrt(scene_, q_a, q_b, config, rng)
+
+    monkeypatch.setattr(manipulation, "cartesian_move", cartesian)
+    monkeypatch.setattr(manipulation, "rrt_connect", rrt)
+    plan = manipulation.plan_place(scene, scene.arm_q(lifted), 0.06, 0.08, held,
+                                   np.array([0.45, -0.3]), TABLE_TOP, STOW, scene.limits,
+                                   np.random.default_rng(0))
+    assert not isinstance(plan, PlanningFailure), plan
+    assert len(straight) >= 2 and not rrt_from_carry
+    pre = plan.segments[0]
+    assert pre.name == "preplace"
+    np.testing.assert_allclose(scene.tcp_pose(pre.path[-1]).translation(),
+                               straight[-1].translation(), atol=0.01)
