@@ -122,12 +122,20 @@ SQUEEZE = 0.012  # m each finger is commanded past the contact: ~30 N at Kp 2500
 # let it turn 19 degrees in 11 s of a smooth swing and drop it at 12 s; 17 N, 3 degrees (5 N:
 # 8.5 degrees, then it dropped). They weigh under 3 N.
 GENTLE_SQUEEZE = 0.007
+# ... and for thin runs (under GraspConfig.thin_width) of such low objects, a pen's barrel or
+# a spoon's handle, ~7.5 N: in build_workspace seed 17 17 N spat a 9.6 mm ballpoint (8 g) out
+# sideways from between the closing pads at both grasps; with 7.5 N the same run lifted and
+# placed it. (Pinched alone by a fixed arm, the same pen held with either.)
+THIN_SQUEEZE = 0.003
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
 VIEWPOINT_EXTRA = (0.0, 0.05, 0.1, 0.15, 0.25, 0.35)  # m beyond standoff_distance, where blocked
 VIEWPOINT_ALTERNATIVES = 3  # other viewpoints tried when no base path reaches the first
 SEARCH_VIEW_WIDTH = 1.0  # m of a surface the head camera takes in from the viewing distance
 TRIED_GRASP_DISTANCE = 0.02  # m: a grasp this near one that slipped counts as the same
-EMPTY_GRIP_MARGIN = 0.003  # m: fingers this near their closed command hold nothing
+# m: fingers this near their closed command hold nothing; at most half the squeeze: a 10 mm
+# pen squeezed by 3 mm a finger (THIN_SQUEEZE), on a contact width planned 1 mm too wide, kept
+# the fingers 2.9 mm off their command and counted as dropped while held (seed 13).
+EMPTY_GRIP_MARGIN = 0.003
 HELD_DRIFT = 0.1  # m the object's origin may move off the tool (it may pivot) and be held
 
 
@@ -181,6 +189,7 @@ class Executor:
         self.placed: list[tuple[str, np.ndarray]] = []  # (object name, world xy)
         self._later: list[str] = []  # the tasks of the sub-tasks still to come
         self._closed_opening = 0.0  # finger opening once closed on the object held
+        self._squeeze = SQUEEZE  # how far past the contact the fingers were commanded
         self.frames = 0
         self.outcome = GoalOutcome(scenario.task.goal, getattr(backend, "name", "backend"),
                                    self.config.grasp_mode)
@@ -225,15 +234,19 @@ class Executor:
         if not self._fingers_hold():
             raise SubTaskFailure("dropped", f"the object slipped out of the fingers {where} "
                                             f"(the fingers closed from "
-                                            f"{self._closed_opening:.3f} to "
-                                            f"{self._finger_opening():.3f} m, their command)")
+                                            f"{self._closed_opening:.4f} to "
+                                            f"{self._finger_opening():.4f} m, their command "
+                                            f"{self._commanded_width():.4f} m)")
+
+    def _commanded_width(self) -> float:
+        return float(self.station.commands.commanded(self._command_context(), "gripper")[0])
 
     def _fingers_hold(self) -> bool:
         """Proprioception, as a real gripper's encoders tell it: with nothing between them
         the fingers close on to their command (the contact width less twice the squeeze, or
         zero); an object held, even one that slipped to a narrower part, keeps them apart."""
-        commanded = float(self.station.commands.commanded(self._command_context(), "gripper")[0])
-        return self._finger_opening() >= commanded + EMPTY_GRIP_MARGIN
+        margin = min(EMPTY_GRIP_MARGIN, 0.5 * self._squeeze)
+        return self._finger_opening() >= self._commanded_width() + margin
 
     def object_pose(self, name: str) -> RigidTransform:
         return self.station.object_body(name).EvalPoseInWorld(self._plant_context())
@@ -781,7 +794,8 @@ class Executor:
                         approach=[round(float(v), 2) for v in pick.grasp.approach],
                         durations=[round(s.timed.duration, 2) for s in pick.segments])
             with self._phase("execution"):
-                lifted = self._execute_pick(pick, choice.name, grip_squeeze(target.height))
+                lifted = self._execute_pick(pick, choice.name,
+                                            grip_squeeze(target.height, pick.grasp.width))
             if lifted:
                 break
             grasp_try += 1
@@ -879,6 +893,7 @@ class Executor:
         self._gripper(max(0.0, pick.grasp.width - 2 * squeeze), GRIPPER_CLOSE_S)
         self._advance(0.2)
         self._closed_opening = self._finger_opening()
+        self._squeeze = squeeze
         closed_at = float(np.linalg.norm(self.object_pose(name).translation()
                                          - self._tcp_position()))
         attachment = self.station.attachment
@@ -1049,10 +1064,14 @@ def lifted_and_held(rise: float, rise_after_hold: float, closed_at: float, after
                 and after_hold < closed_at + HELD_DRIFT)
 
 
-def grip_squeeze(height: float) -> float:
-    """How far past the contact each finger is commanded on an object ``height`` tall:
-    gently on low ones (see GENTLE_SQUEEZE)."""
-    return GENTLE_SQUEEZE if height < GraspConfig().flat_height else SQUEEZE
+def grip_squeeze(height: float, width: float = math.inf) -> float:
+    """How far past the contact each finger is commanded on an object ``height`` tall
+    pinched across ``width``: gently on low ones, more gently on their thin runs (see
+    GENTLE_SQUEEZE and THIN_SQUEEZE)."""
+    config = GraspConfig()
+    if height >= config.flat_height:
+        return SQUEEZE
+    return THIN_SQUEEZE if width < config.thin_width else GENTLE_SQUEEZE
 
 
 def _tried_before(grasp: Grasp, target_xyz: np.ndarray,

@@ -467,12 +467,32 @@ def test_an_object_gone_from_the_fingers_ends_the_attempt_as_dropped():
 
     def stand_in(held: bool) -> SimpleNamespace:
         return SimpleNamespace(_fingers_hold=lambda: held, _closed_opening=0.0048,
-                               _finger_opening=lambda: 0.0 if not held else 0.0048)
+                               _finger_opening=lambda: 0.0 if not held else 0.0048,
+                               _commanded_width=lambda: 0.0)
 
     Executor._check_still_held(stand_in(True), "on the way to the place pose")
     with pytest.raises(SubTaskFailure) as failure:
         Executor._check_still_held(stand_in(False), "on the way to the place pose")
     assert failure.value.kind == "dropped"
     assert failure.value.reason == ("the object slipped out of the fingers on the way to the "
-                                    "place pose (the fingers closed from 0.005 to 0.000 m, "
-                                    "their command)")
+                                    "place pose (the fingers closed from 0.0048 to 0.0000 m, "
+                                    "their command 0.0000 m)")
+
+
+def test_a_thin_pen_squeezed_gently_still_counts_as_held():
+    """Seed 13: a pen planned 11.1 mm wide, squeezed 3 mm a finger (command 5.1 mm), kept the
+    fingers at 8.0 mm, 2.9 mm off their command: held, though within the 3 mm that tells
+    empty fingers after a 12 mm squeeze. Empty, they reach their command."""
+    from types import SimpleNamespace
+
+    from systems.executor import SQUEEZE, THIN_SQUEEZE, Executor
+
+    def fingers(opening: float, squeeze: float) -> bool:
+        return Executor._fingers_hold(SimpleNamespace(
+            _finger_opening=lambda: opening, _commanded_width=lambda: 0.0051,
+            _squeeze=squeeze))
+
+    assert fingers(0.0080, THIN_SQUEEZE)
+    assert not fingers(0.0052, THIN_SQUEEZE)
+    assert not fingers(0.0080, SQUEEZE)  # a 12 mm squeeze keeps them 3 mm further apart
+    assert fingers(0.0090, SQUEEZE)
