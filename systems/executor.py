@@ -53,6 +53,7 @@ from planning.navigation import (
     base_trajectory_free,
     clear_pose,
     Footprint,
+    NavigationConfig,
     moved_pose,
     time_base_path,
     way_out,
@@ -87,6 +88,7 @@ from systems.scene_geometry import (
     inside_region,
     occupancy_from_geometry,
     room_boxes,
+    seen_above,
     surface_under,
     top_box,
 )
@@ -110,6 +112,10 @@ CARRY_RATE_SCALE = 0.4  # base velocity and acceleration limits while carrying
 LINK_RADIUS = 0.07  # m around each arm body's origin, for the carrying footprint
 WRIST_BESIDE = 0.06  # m: arm bodies reaching this far below the carried object's bottom ride with it
 HIGH_GRID_MARGIN = 0.02  # m below the lowest raised part: furniture above it blocks the raised footprint
+# ... and so do the points the pick's view saw this near the target (m) rising that high; not
+# further: that view may take in the goal top, whose objects the place pose keeps clear of.
+CARRY_SEEN_RADIUS = 1.0
+CARRY_SEEN_CLEAR = (0.05, 0.15, 0.25)  # m round the raised footprint where it stands: free
 # The carried object's bottom above the goal top at least. The wrist beside it may hang
 # WRIST_BESIDE lower, and the raised footprint must pass over the goal top to place, so the
 # lift clears both margins and 2 cm more: with 6 cm (the bottom alone), a phone lifted from a
@@ -806,7 +812,9 @@ class Executor:
                 raise SubTaskFailure("grasp", "the object was not lifted and held")
         outcome.grasp = True
         with self._phase("place"):
-            self._carry_and_place(pick, choice.name, target.radius)
+            near = (np.linalg.norm(target.scene_points[:, :2] - target.centroid[:2], axis=1)
+                    < CARRY_SEEN_RADIUS)
+            self._carry_and_place(pick, choice.name, target.radius, target.scene_points[near])
         outcome.place = self._check_place(choice.name)
         if not outcome.place:
             raise SubTaskFailure("place", "the object does not rest on the goal top")
@@ -921,10 +929,11 @@ class Executor:
     def _tcp_position(self) -> np.ndarray:
         return self._tcp_pose().translation()
 
-    def _carry_and_place(self, pick: ArmPlan, name: str, radius: float) -> None:
+    def _carry_and_place(self, pick: ArmPlan, name: str, radius: float,
+                         seen: np.ndarray) -> None:
         width, opening = pick.grasp.width, pick.grasp.opening
         pose = self.base_pose()
-        planner = self._carry_planner(pick, pose, radius)
+        planner = self._carry_planner(pick, pose, radius, seen)
         occupied = np.array([xy for _, xy in self.placed]).reshape(-1, 2)
         for more in (0.0, 0.05, 0.1, 0.15):  # a little further when the front sticks out
             chosen = planner.place_pose(self.goal_top, self.config.grasp_reach + more,
@@ -938,20 +947,22 @@ class Executor:
         base_goal, place_xy = chosen
         # Over the table now, the longer footprint may not fit: back off straight until
         # a path with it exists.
+        driven = False
         for k in range(0, 13):
             back = moved_pose(pose, -0.05 * k, 0.0)
             if not (planner.pose_free(back) and planner.state_free(back)):
                 continue
             if k and not self.planner.segment_free(pose, back):
-                break
+                break  # backing off further would hit something
             path = planner.plan(back, base_goal)
             if isinstance(path, PlanningFailure):
                 continue
             if k:
                 self._straight_base(back)
             self._drive(base_goal, planner, why="carry", rate_scale=CARRY_RATE_SCALE)
+            driven = True
             break
-        else:
+        if not driven:  # (the break above once went on to plan the place from here)
             raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
         self._check_still_held("while carrying")
         self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
@@ -1003,10 +1014,12 @@ class Executor:
             self._recover()
         self._advance(0.5)
 
-    def _carry_planner(self, pick: ArmPlan, pose: np.ndarray, radius: float) -> CarryPlanner:
+    def _carry_planner(self, pick: ArmPlan, pose: np.ndarray, radius: float,
+                       seen: np.ndarray) -> CarryPlanner:
         """Footprints while carrying, measured at the lift's end: the base plus any arm body
         lower than the object's bottom on the full grid; the arm bodies above it and the
-        object on a grid of what stands higher than that bottom."""
+        object on a grid of what stands higher than that bottom, furniture and what the
+        pick's view ``seen`` (world points, target and robot left out) rising that high."""
         c, s = math.cos(pose[2]), math.sin(pose[2])
         held = pick.held
         bottom = float(held.support_z + self._tcp_position()[2] - held.X_WG.translation()[2])
@@ -1033,13 +1046,28 @@ class Executor:
                            float(high[:, 0].max()) + 0.02,
                            float(high[:, 1].min()) - LINK_RADIUS,
                            float(high[:, 1].max()) + LINK_RADIUS)
-        high_grid = occupancy_from_geometry(self.known, self.scenario.room,
-                                            min_height=lowest - HIGH_GRID_MARGIN)
+        floor = lowest - HIGH_GRID_MARGIN
+        # Where the raised footprint stands now stays free of what was seen (the lift got it
+        # there): first with the planner's margin and a cell round it, wider where the search's
+        # heading bins, turning its 0.7 m a little off, still find the start blocked; at
+        # last without seen obstacles rather than without a state to start from.
+        for clear in CARRY_SEEN_CLEAR:
+            here = raised.as_box(pose, height=10.0, margin=NavigationConfig().margin + clear)
+            tall = seen_above(seen, floor, here, known=self.known)
+            planner = CarryPlanner(self.grid, base, occupancy_from_geometry(
+                self.known + tall, self.scenario.room, min_height=floor), raised)
+            if not tall or (planner.pose_free(pose) and planner.state_free(pose)):
+                break
+        else:
+            tall = []
+            planner = CarryPlanner(self.grid, base, occupancy_from_geometry(
+                self.known, self.scenario.room, min_height=floor), raised)
         self._event("carry_footprint", base=[round(v, 2) for v in (base.x_min, base.x_max,
                                                                    base.y_min, base.y_max)],
                     raised=[round(v, 2) for v in (raised.x_min, raised.x_max, raised.y_min,
-                                                  raised.y_max)], object_bottom=round(bottom, 3))
-        return CarryPlanner(self.grid, base, high_grid, raised)
+                                                  raised.y_max)], object_bottom=round(bottom, 3),
+                    seen_boxes=len(tall))
+        return planner
 
     def _check_place(self, name: str) -> bool:
         X = self.object_pose(name)

@@ -9,11 +9,12 @@ furniture, so "placed" means resting on that top, inside its edges.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from planning.navigation import BasePlanner, Footprint, OccupancyGrid
-from planning.obstacles import ObstacleBox
+from planning.obstacles import ObstacleBox, cloud_to_boxes
 from systems.furniture import FurniturePiece
 from systems.layout import Layout
 from systems.scenario import RoomConfig
@@ -67,6 +68,21 @@ def occupancy_from_geometry(boxes: list[ObstacleBox], room: RoomConfig,
     t = room.wall_thickness
     return OccupancyGrid.from_boxes(boxes, (-sx / 2 - t, -sy / 2 - t, sx / 2 + t, sy / 2 + t),
                                     resolution, min_height=min_height)
+
+
+def seen_above(points: np.ndarray, min_height: float, clear: ObstacleBox,
+               known: Sequence[ObstacleBox] = (), resolution: float = 0.05) -> list[ObstacleBox]:
+    """Columns of seen points higher than ``min_height``, outside ``clear``: what the
+    raised arm and carried object must go round (furniture boxes know nothing of a 28 cm
+    candle on the table the object was lifted from; a carried phone's wrist swept it off,
+    build_workspace seed 17). ``clear`` is where the raised parts stand already (the
+    lift that got them there was planned against the same view). Points on ``known`` boxes
+    (furniture, walls) are those boxes, already on the grid, and are left out: their voxels
+    reached a cell past a wall's face."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    pts = pts[pts[:, 2] > min_height]
+    pts = pts[~clear.contains(pts)]
+    return cloud_to_boxes(pts, resolution, known=known, fill_down=False, name="seen_above")
 
 
 class CarryPlanner(BasePlanner):

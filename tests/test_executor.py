@@ -408,6 +408,40 @@ def test_carry_planner_holds_the_object_over_a_table_but_not_over_a_counter():
     assert ROBOT_FOOTPRINT.y_min < -0.25  # the stowed arm is not part of the carry footprint
 
 
+def test_a_tall_object_seen_beside_the_pick_blocks_the_raised_footprint_elsewhere():
+    """A 28 cm candle 0.3 m beside the lifted phone (build_workspace seed 17): the carry's
+    raised part, 0.85 m up, must not swing through it, while the pose it was lifted at stays
+    free; the table's own top and the low pen beside it block nothing."""
+    from planning.navigation import Footprint
+    from systems.scenario import RoomConfig
+    from systems.scene_geometry import CarryPlanner, occupancy_from_geometry, seen_above
+
+    room = RoomConfig(size=[4.0, 4.0])
+    table = ObstacleBox((1.0, 0.0, 0.735), (0.6, 1.0, 0.03), 0.0, "table_top")
+    rng = np.random.default_rng(0)
+    top = np.column_stack([rng.uniform(0.75, 1.25, 500), rng.uniform(-0.45, 0.45, 500),
+                           np.full(500, 0.75)])
+    angle, z = rng.uniform(0, 2 * np.pi, 800), rng.uniform(0.75, 1.03, 800)
+    candle = np.column_stack([1.1 + 0.045 * np.cos(angle), 0.3 + 0.045 * np.sin(angle), z])
+    pen = np.column_stack([np.linspace(0.9, 1.04, 30), np.full(30, -0.2), np.full(30, 0.76)])
+    seen = np.vstack([top, candle, pen])
+    base = Footprint(-0.30, 0.30, -0.25, 0.25)
+    raised = Footprint(0.2, 0.85, -0.1, 0.1)  # arm and phone out in front, 0.85 m up
+    start = (0.2, 0.0, 0.0)
+    here = raised.as_box(start, height=10.0, margin=0.1)
+    extra = seen_above(seen, 0.83, here)
+    assert extra and all(b.center[2] + b.size[2] / 2 > 0.83 for b in extra)
+    grid = occupancy_from_geometry([table], room)
+    high = occupancy_from_geometry([table] + extra, room, min_height=0.83)
+    planner = CarryPlanner(grid, base, high, raised)
+    assert planner.pose_free(start)
+    assert not planner.pose_free((0.2, 0.3, 0.0))  # the raised part over the candle
+    assert planner.pose_free((0.2, -0.2, 0.0))  # over the pen: lower than the phone
+    without = CarryPlanner(grid, base, occupancy_from_geometry([table], room, min_height=0.83),
+                           raised)
+    assert without.pose_free((0.2, 0.3, 0.0))
+
+
 def test_after_a_place_by_a_wall_the_base_moves_sideways_until_the_stow_clears_it(tmp_path):
     """build_workspace seed 0 places the pencil cup with the base facing along the desk's
     edge and the east wall at its right: stowing collides there and still does after backing
