@@ -29,7 +29,7 @@ def evaluate(
     backend: str = typer.Option("affordx", "--backend", help=f"One of {', '.join(BACKENDS)}; oracle = the annotations (upper bound)."),
     protocol: str = typer.Option("auto", "--protocol", help=f"One of {', '.join(PROTOCOLS)}; auto = three_candidates for a three-candidate dataset."),
     prompt: str = typer.Option("pronoun", "--prompt", help="pronoun (the task as written) or noun (the category of the image's positives named, as a teacher is trained)."),
-    decode: str = typer.Option("dense", "--decode", help="Afford-X's output head: dense (the encoder's proposals, the default) or queries (the decoder's, as in the paper)."),
+    decode: str = typer.Option("auto", "--decode", help="Afford-X's output head: auto (refined when the checkpoint has the crop refiner, else dense), refined (the refiner's second look at the dense proposals), dense (the encoder's proposals) or queries (the decoder's, as in the paper)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or table."),
 ) -> None:
     """Run a backend on every image of a split with the image's task and score it per task.
@@ -57,7 +57,7 @@ def evaluate(
         except EvaluationError as error:
             fail(str(error))
     report = {"backend": backend, "checkpoint": str(checkpoint) if backend == "affordx" else None,
-              "decode": decode if backend == "affordx" else None,
+              "decode": getattr(model, "decode", None) if backend == "affordx" else None,
               "data": str(data), **report}
     write_json(json_out, report)
     if predictions is not None:

@@ -63,7 +63,7 @@ def _random_checkpoint(folder: Path) -> Path:
 
 
 def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path | None,
-           threads: int) -> dict:
+           threads: int, decode: str = "auto") -> dict:
     """Runs in the fresh subprocess: load, warm up, time ``frames`` predictions."""
     import torch
 
@@ -71,7 +71,7 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
     from perception.affordx import AffordX
 
     started = time.perf_counter()
-    model = AffordX.from_checkpoint(checkpoint)
+    model = AffordX.from_checkpoint(checkpoint, decode=decode)
     load_s = time.perf_counter() - started
     rgb, source = _test_image(image, width, height)
     for _ in range(3):
@@ -84,6 +84,8 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
         cpu.append(time.process_time() - c0)
     net = model.net
     trainable = sum(p.numel() for p in net.parameters() if p.requires_grad)
+    if model.refiner is not None:  # the second stage's heads are trained too
+        trainable += sum(p.numel() for p in model.refiner.parameters())
     frozen = {"backbone": sum(p.numel() for p in model.backbone.parameters()),
               "text": sum(p.numel() for p in model.text._model.parameters())}
     if not model.config.backbone_frozen:
@@ -104,14 +106,15 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
         "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2,
         "threads": torch.get_num_threads(),
         "input_size": [model.config.input_width, model.config.input_height],
+        "decode": model.decode, "has_refiner": model.refiner is not None,
     }
 
 
 def _run_worker(checkpoint: Path, width: int, height: int, frames: int, image: Path | None,
-                threads: int = 2) -> dict:
+                threads: int = 2, decode: str = "auto") -> dict:
     command = [sys.executable, __file__, "--worker", "--checkpoint", str(checkpoint),
                "--width", str(width), "--height", str(height), "--frames", str(frames),
-               "--threads", str(threads)]
+               "--threads", str(threads), "--decode", decode]
     if image:
         command += ["--image", str(image)]
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads), HF_HUB_OFFLINE="1")
@@ -132,10 +135,11 @@ def main() -> None:
     parser.add_argument("--width", type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--height", type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--threads", type=int, default=2, help=argparse.SUPPRESS)
+    parser.add_argument("--decode", default="auto", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         print(json.dumps(worker(args.checkpoint, args.width, args.height, args.frames, args.image,
-                                args.threads)))
+                                args.threads, args.decode)))
         return
 
     from rich.console import Console
@@ -161,9 +165,12 @@ def main() -> None:
             runs.append(_run_worker(checkpoint, size[0], size[1], args.frames, args.image))
         # The machine is shared: one thread's CPU time per frame says what an idle core does.
         single = _run_worker(checkpoint, *HEAD_CAMERA, args.frames, args.image, threads=1)
+        # with the refiner, the cost of its second look: the dense decode in the same run
+        dense = (_run_worker(checkpoint, *HEAD_CAMERA, args.frames, args.image, decode="dense")
+                 if runs[0]["has_refiner"] else None)
     load = os.getloadavg()[0]
     first = runs[0]
-    table = Table(title=f"Afford-X predict, {weights}, {first['threads']} threads, "
+    table = Table(title=f"Afford-X predict ({first['decode']} decode), {weights}, {first['threads']} threads, "
                         f"load average {load:.1f} on {os.cpu_count()} cores")
     for column in ("measure", "value", "target"):
         table.add_column(column)
@@ -182,11 +189,16 @@ def main() -> None:
     table.add_row(f"1 thread at {HEAD_CAMERA[0]}x{HEAD_CAMERA[1]}: CPU time per frame",
                   f"{single['cpu_ms_median']:.0f} ms (one idle core: {1000 / single['cpu_ms_median']:.1f} FPS; "
                   f"wall {single['ms_median']:.0f} ms here)", f">= {TARGETS['fps']:.0f} FPS")
+    if dense is not None:
+        table.add_row(f"dense decode at {HEAD_CAMERA[0]}x{HEAD_CAMERA[1]} (no refiner; same run)",
+                      f"{dense['fps_median']:.1f} FPS; {dense['ms_median']:.0f} ms "
+                      f"(the refiner adds {first['ms_median'] - dense['ms_median']:.0f} ms)", "")
     table.add_row("image", f"{first['image']}; {first['detections']} detections kept", "")
     Console().print(table)
     if args.json:
         args.json.write_text(json.dumps({"weights": weights, "checkpoint": str(checkpoint),
-                                         "load_average": load, "runs": runs, "single_thread": single},
+                                         "load_average": load, "runs": runs, "single_thread": single,
+                                         "dense_decode": dense},
                                         indent=1) + "\n")
 
 

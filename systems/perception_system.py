@@ -65,6 +65,8 @@ def _affordx_backend(config: AffordXPerception, source: str) -> LearnedBackend:
     except CheckpointError as error:
         shipped = "" if config.checkpoint else "the shipped checkpoint (checkpoint: \"\"): "
         raise ScenarioError(source, "perception.checkpoint", f"{shipped}{error}") from None
+    except ValueError as error:  # a head the checkpoint lacks (decode: refined without a refiner)
+        raise ScenarioError(source, "perception.decode", str(error).removeprefix("decode: ")) from None
     return LearnedBackend(model, config.score_threshold)
 
 

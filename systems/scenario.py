@@ -175,18 +175,19 @@ class OraclePerception:
 
 
 # The heads AffordX can decode (perception.affordx.inference.DECODES, which imports torch).
-AFFORDX_DECODES = ("dense", "queries")
+AFFORDX_DECODES = ("auto", "refined", "dense", "queries")
 
 
 @dc.dataclass
 class AffordXPerception:
     """The learned Afford-X model; ``checkpoint`` empty means the shipped one. ``decode``
-    picks the head detections come from: ``dense`` (the encoder's proposals, better at our
-    training budget) or ``queries`` (the decoder's, the paper's output)."""
+    picks the head detections come from: ``auto`` (``refined`` when the checkpoint has the crop
+    refiner, else ``dense``), ``refined`` (the refiner's second look at the dense proposals),
+    ``dense`` (the encoder's proposals) or ``queries`` (the decoder's, the paper's output)."""
 
     checkpoint: str = ""
     score_threshold: float = 0.7
-    decode: str = "dense"
+    decode: str = "auto"
 
 
 @dc.dataclass
@@ -582,7 +583,7 @@ def validate_scenario(scenario: Scenario, source: str) -> None:
              "perception.score_threshold", "must be within 0 .. 1")
     _require(getattr(scenario.perception, "min_visible_pixels", 1) >= 1, source,
              "perception.min_visible_pixels", "must be >= 1")
-    decode = getattr(scenario.perception, "decode", "dense")
+    decode = getattr(scenario.perception, "decode", "auto")
     _require(decode in AFFORDX_DECODES, source, "perception.decode",
              f"unknown head {decode!r} (known: {', '.join(AFFORDX_DECODES)})")
     for i, directive in enumerate(scenario.directives):

@@ -132,7 +132,7 @@ def test_both_heads_decode_and_an_unknown_one_is_one_line(tiny_checkpoint: Path)
     for decode in ("dense", "queries"):
         detections = AffordX.from_checkpoint(tiny_checkpoint, decode=decode).predict(rgb, TASK)
         assert detections and len(detections) <= TINY.queries
-    with pytest.raises(ValueError, match=r"^decode: unknown head 'boxes' \(known: dense, queries\)$"):
+    with pytest.raises(ValueError, match=r"^decode: unknown head 'boxes' \(known: auto, refined, dense, queries\)$"):
         AffordX.from_checkpoint(tiny_checkpoint, decode="boxes")
 
 

@@ -81,6 +81,30 @@ def test_resume_reproduces_an_uninterrupted_run(smoke: Path, tmp_path: Path) -> 
         torch.testing.assert_close(a[key], b[key], rtol=0, atol=1e-6)
 
 
+def test_the_refine_stage_adds_a_crop_refiner_that_inference_uses(smoke: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    overrides = (TINY + "refine: {images: 3, batch_size: 8, crop: {side: 64, proposals: 4, hidden: 32, "
+                 "mask_size: 8}}, stages: [{name: teacher, steps: 2}, "
+                 "{name: refine, steps: 3, lr: 1.0e-3, init_from: teacher}]}")
+    args = ["train", "--config", str(SLIM), "--data", str(smoke), "--out", str(out), "--quiet",
+            "--cache", str(tmp_path / "cache"), "--set", overrides]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    rows = [json.loads(line) for line in (out / "refine" / "log.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == [1, 2, 3] and all(np.isfinite(r["total"]) for r in rows)
+    meta = json.loads((out / "final.json").read_text())
+    assert meta["stage"] == "refine" and meta["refiner"]["config"]["side"] == 64
+    assert meta["refiner"]["training"]["images"] == 3 and meta["refiner"]["training"]["crops"] > 3
+    teacher = load_file(str(out / "teacher" / "final.safetensors"))
+    refined = load_file(str(out / "final.safetensors"))
+    assert {k for k in refined if not k.startswith("refiner.")} == set(teacher)  # the network as it was
+    assert any(k.startswith("refiner.") for k in refined)
+    model = AffordX.from_checkpoint(out / "final.safetensors")
+    assert model.decode == "refined"
+    detections = model.predict(np.zeros((120, 160, 3), np.uint8), "drink water with something")
+    assert all(d.mask.shape == (120, 160) for d in detections)
+
+
 def test_bad_config_fields_exit_2_with_one_line(tmp_path: Path, smoke: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("stages: [{name: teacher, steps: 3, lr: fast}]\n")
@@ -92,3 +116,9 @@ def test_bad_config_fields_exit_2_with_one_line(tmp_path: Path, smoke: Path) -> 
         load_train_config(SLIM, "{stages: [{name: distill, steps: 3}]}")
     with pytest.raises(ConfigError, match=r"model.widht: unknown field"):
         load_train_config(SLIM, "{model: {widht: 3}}")
+    with pytest.raises(ConfigError, match=r"stages\[0\]: refine needs init_from"):
+        load_train_config(SLIM, "{stages: [{name: refine, steps: 3}]}")
+    with pytest.raises(ConfigError, match=r"stages\[0\].init_checkpoint: only the refine stage"):
+        load_train_config(SLIM, "{stages: [{name: teacher, steps: 3, init_checkpoint: x.safetensors}]}")
+    with pytest.raises(ConfigError, match=r"refine.crop.sides: unknown field"):
+        load_train_config(SLIM, "{refine: {crop: {sides: 3}}}")

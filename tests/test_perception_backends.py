@@ -255,13 +255,16 @@ def test_scenario_picks_the_affordx_head_and_names_an_unknown_one(tmp_path) -> N
     scenario = load_scenario(REPO / "scenarios" / "smoke.yaml",
                              scenario_text="{perception: !AffordXPerception {decode: queries}}")
     assert scenario.perception.decode == "queries"
-    assert AffordXPerception().decode == "dense"
-    with pytest.raises(ScenarioError, match=r"perception.decode: unknown head 'boxes' \(known: dense, queries\)"):
+    assert AffordXPerception().decode == "auto"
+    with pytest.raises(ScenarioError, match=r"perception.decode: unknown head 'boxes' \(known: auto, refined, dense, queries\)"):
         load_scenario(REPO / "scenarios" / "smoke.yaml",
                       scenario_text="{perception: !AffordXPerception {decode: boxes}}")
     path = _untrained_tiny_checkpoint(tmp_path)
     backend = make_backend(AffordXPerception(checkpoint=str(path), decode="queries"))
     assert backend.model.decode == "queries"
+    assert make_backend(AffordXPerception(checkpoint=str(path))).model.decode == "dense"  # no refiner
+    with pytest.raises(ScenarioError, match=r"perception.decode: 'refined' needs a checkpoint with a crop refiner"):
+        make_backend(AffordXPerception(checkpoint=str(path), decode="refined"))
 
 
 # ----------------------------------------------------------------------------- Drake system

@@ -36,6 +36,9 @@ class Checkpoint:
     bank_tasks: list[str] = field(default_factory=list)
     prompt: str = "pronoun"  # the prompt kind the model was trained on
     meta: dict[str, Any] = field(default_factory=dict)  # stage, training record, distill options
+    # the crop refiner's state dict (without the "refiner." prefix); its RefinerConfig is
+    # meta["refiner"]["config"]. Empty: a checkpoint without the second stage.
+    refiner: dict[str, torch.Tensor] = field(default_factory=dict)
 
 
 def checkpoint_paths(path: str | Path) -> tuple[Path, Path]:
@@ -51,6 +54,7 @@ def save_checkpoint(path: str | Path, checkpoint: Checkpoint) -> tuple[Path, Pat
     tensors_path.parent.mkdir(parents=True, exist_ok=True)
     tensors = {f"net.{k}": v.detach().cpu().contiguous() for k, v in checkpoint.weights.items()}
     tensors |= {k: v.detach().cpu().contiguous() for k, v in checkpoint.bank.items()}
+    tensors |= {f"refiner.{k}": v.detach().cpu().contiguous() for k, v in checkpoint.refiner.items()}
     temp = tensors_path.with_suffix(".safetensors.tmp")
     save_file(tensors, str(temp))
     temp.replace(tensors_path)
@@ -96,13 +100,16 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
         raise CheckpointError(f"{tensors_path}: unreadable safetensors file ({error})") from None
     weights = {k[4:]: v for k, v in tensors.items() if k.startswith("net.")}
     bank = {k: v for k, v in tensors.items() if k.startswith("bank.")}
+    refiner = {k[len("refiner."):]: v for k, v in tensors.items() if k.startswith("refiner.")}
+    if refiner and not isinstance(meta.get("refiner", {}).get("config"), dict):
+        raise CheckpointError(f"{meta_path}: refiner tensors without a refiner.config field")
     tasks = meta.get("bank", {}).get("tasks", [])
     if bank and any(len(v) != len(tasks) for v in bank.values()):
         raise CheckpointError(f"{meta_path}: the memory bank has {len(tasks)} task names but "
                               f"tensors of {sorted({len(v) for v in bank.values()})} rows")
     rest = {k: v for k, v in meta.items()
             if k not in ("format", "format_version", "model_config", "prompt", "bank")}
-    return Checkpoint(model, weights, bank, list(tasks), meta.get("prompt", "pronoun"), rest)
+    return Checkpoint(model, weights, bank, list(tasks), meta.get("prompt", "pronoun"), rest, refiner)
 
 
 def load_weights(net: torch.nn.Module, checkpoint: Checkpoint, source: str | Path) -> None:
@@ -119,3 +126,25 @@ def load_weights(net: torch.nn.Module, checkpoint: Checkpoint, source: str | Pat
             raise CheckpointError(f"{source}: tensor net.{key} has shape {tuple(value.shape)}, "
                                   f"the model config needs {tuple(expected[key].shape)}")
     net.load_state_dict(checkpoint.weights, strict=True)
+
+
+def load_refiner(checkpoint: Checkpoint, source: str | Path):
+    """The checkpoint's crop refiner (None when it has none), with one-line errors."""
+    from perception.affordx.refiner import CropRefiner, RefinerConfig
+
+    if not checkpoint.refiner:
+        return None
+    raw = checkpoint.meta["refiner"]["config"]
+    known = {f.name for f in dataclasses.fields(RefinerConfig)}
+    if set(raw) - known:
+        raise CheckpointError(f"{source}: refiner.config has fields this code does not know: "
+                              f"{sorted(set(raw) - known)}")
+    refiner = CropRefiner(RefinerConfig(**raw))
+    expected = refiner.state_dict()
+    wrong = sorted(set(expected) ^ set(checkpoint.refiner))
+    wrong += [k for k in expected if k in checkpoint.refiner
+              and tuple(expected[k].shape) != tuple(checkpoint.refiner[k].shape)]
+    if wrong:
+        raise CheckpointError(f"{source}: refiner weights do not fit refiner.config (e.g. {wrong[:2]})")
+    refiner.load_state_dict({k: v.float() for k, v in checkpoint.refiner.items()}, strict=True)
+    return refiner

@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-STAGES = ("teacher", "student", "distill")
+STAGES = ("teacher", "student", "distill", "refine")
 
 
 class ConfigError(ValueError):
@@ -95,6 +95,34 @@ class DistillConfig:
 
 
 @dataclass
+class RefinerConfig:
+    """The crop refiner's geometry and sizes (perception/affordx/refiner.py; kept in the checkpoint)."""
+
+    side: int = 96  # pixels of the square crop the backbone sees
+    context: float = 2.0  # crop window side / the proposal's longer side
+    min_window: float = 24.0  # smallest window side in source-image pixels
+    proposals: int = 16  # dense proposals re-seen per image (by objectness, after NMS)
+    hidden: int = 256
+    mask_size: int = 24  # mask logits per crop side
+
+
+@dataclass
+class RefineConfig:
+    """The ``refine`` stage (perception/affordx/refiner_train.py): its crops and loss weights;
+    steps and learning rate come from the stage, seed and weight decay from the run."""
+
+    crop: RefinerConfig = field(default_factory=RefinerConfig)
+    images: int = 2000  # train images whose crops are cached (the first N of the train split)
+    on_object_iou: float = 0.25  # a crop is on the object it overlaps this much (else on nothing)
+    jitter: float = 0.25  # shift and log-scale noise of the jittered annotated boxes
+    batch_size: int = 256  # crops per step
+    tasks_per_crop: int = 4  # half of them served by the crop's category, when it has any
+    box_weight: float = 5.0
+    giou_weight: float = 2.0
+    mask_weight: float = 1.0
+
+
+@dataclass
 class StageConfig:
     """How long one stage runs and at what learning rate."""
 
@@ -102,6 +130,8 @@ class StageConfig:
     steps: int = 1000
     lr: float = 3e-4
     init_from: str = ""  # a finished earlier stage whose weights start this one
+    # refine only: a checkpoint file to add the refiner to, instead of an earlier stage's
+    init_checkpoint: str = ""
     minutes: float = 0.0  # wall-clock cap (0: none); the stage ends early and saves its final
 
 
@@ -134,12 +164,17 @@ class TrainConfig:
         StageConfig("teacher", 1500, 3e-4), StageConfig("distill", 1500, 2e-4, "teacher")])
     loss: LossConfig = field(default_factory=LossConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
+    refine: RefineConfig = field(default_factory=RefineConfig)
     workers: int = 0
 
     def model_config(self) -> ModelConfig:
         if self.size not in SIZES:
             raise ConfigError(f"size: unknown model size {self.size!r} (known: {', '.join(SIZES)})")
         return dataclasses.replace(SIZES[self.size], **self.model)
+
+
+NESTED = {"LossConfig": LossConfig, "DistillConfig": DistillConfig, "RefineConfig": RefineConfig,
+          "RefinerConfig": RefinerConfig}
 
 
 def _build(cls, data: Any, where: str, source: str):
@@ -154,9 +189,8 @@ def _build(cls, data: Any, where: str, source: str):
             raise ConfigError(f"{source}: {path}: unknown field (known fields: "
                               f"{', '.join(sorted(known))})")
         kind = known[key].type
-        if kind in ("LossConfig", "DistillConfig"):
-            value = _build({"LossConfig": LossConfig, "DistillConfig": DistillConfig}[kind],
-                           value, path, source)
+        if kind in NESTED:
+            value = _build(NESTED[kind], value, path, source)
         elif kind == "list[StageConfig]":
             if not isinstance(value, list) or not value:
                 raise ConfigError(f"{source}: {path}: expected a non-empty list of stages")
@@ -193,6 +227,12 @@ def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
                               f"earlier stage (earlier: {', '.join(names) or 'none'})")
         if stage.name == "distill" and "teacher" not in names:
             raise ConfigError(f"{source}: stages[{i}]: distill needs an earlier teacher stage")
+        if stage.init_checkpoint and stage.name != "refine":
+            raise ConfigError(f"{source}: stages[{i}].init_checkpoint: only the refine stage starts "
+                              "from a checkpoint file (the others use init_from)")
+        if stage.name == "refine" and not (stage.init_from or stage.init_checkpoint):
+            raise ConfigError(f"{source}: stages[{i}]: refine needs init_from (an earlier stage) or "
+                              "init_checkpoint (a trained checkpoint)")
         if stage.steps <= 0:
             raise ConfigError(f"{source}: stages[{i}].steps: must be positive")
         names.append(stage.name)

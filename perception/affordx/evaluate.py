@@ -136,7 +136,7 @@ def load_eval_set(root: Path, split: str = "test", limit: int | None = None,
 
 
 def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBase,
-                 decode: str = "dense") -> AffordanceBackend:
+                 decode: str = "auto") -> AffordanceBackend:
     """The backend to evaluate: the learned model from a checkpoint, or the annotation oracle."""
     if name == "oracle":
         return AnnotationOracle(knowledge_base)
@@ -156,6 +156,8 @@ def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBa
         return AffordX.from_checkpoint(Path(checkpoint), decode=decode)
     except CheckpointError as error:
         raise EvaluationError(str(error)) from None
+    except ValueError as error:  # a head the checkpoint lacks
+        raise EvaluationError(f"--{error}") from None
 
 
 def result_entries(image: EvalImage, detections: list[Detection]) -> list[dict]:

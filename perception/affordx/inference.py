@@ -9,14 +9,16 @@ for any other task the bank of the seen task whose sentence embedding is most si
 that cosine similarity is at least ``unseen_similarity`` (0.5 by default); otherwise the raw
 pronoun feature is kept.
 
-Which head the detections come from (``decode``): ``"dense"`` (the default) reads the encoder's
-dense proposal head, one box per image token scored sqrt(P(object) * P(affords the task)),
-kept after non-maximum suppression; ``"queries"`` reads the decoder's queries (the paper's
-output, score 1 - P(no-object)). At the budget the slim model trains with on CPU the dense head
-is the better detector: on the SimAff test split the shipped checkpoint scores 23.1 box /
-15.4 mask mAP@0.5 decoded densely against 17.4 / 9.9 from its queries, and three-candidate
-top-1 23 % against 12 % (docs/affordx_evaluation.md). Dense detections take the mask of the
-decoder query whose box overlaps theirs best (IoU >= 0.5), else their filled box.
+Which head the detections come from (``decode``): ``"refined"`` (the default, ``"auto"``, for a
+checkpoint with a crop refiner: ``refiner.py``) re-sees the best dense proposals by objectness
+through zoomed crops and scores them sqrt(P(object) x P(affords the task)) from the refiner's
+heads, with the refiner's boxes and masks; ``"dense"`` (the default without a refiner) reads
+the encoder's dense proposal head, one box per image token scored sqrt(P(object) * P(affords
+the task)), kept after non-maximum suppression, with the mask of the decoder query whose box
+overlaps it best (IoU >= 0.5), else its filled box; ``"queries"`` reads the decoder's queries
+(the paper's output, score 1 - P(no-object)). At the budget the slim model trains with on CPU
+the dense head beats the queries (SimAff test 23.1 against 17.4 box mAP@0.5) and the refiner
+beats both (docs/affordx_evaluation.md).
 """
 
 from __future__ import annotations
@@ -31,14 +33,15 @@ from torch.nn import functional as F
 from perception.affordance import Detection
 from perception.affordx.backbone import EfficientNetLite0, load_pretrained_lite0
 from perception.affordx.boxes import cxcywh_to_xyxy, nms, pairwise_iou
-from perception.affordx.checkpoint import CheckpointError, load_checkpoint, load_weights
+from perception.affordx.checkpoint import CheckpointError, load_checkpoint, load_refiner, load_weights
 from perception.affordx.distill import MemoryBank
 from perception.affordx.model import AffordXNet, scores_from_logits
+from perception.affordx.refiner import CropRefiner, crop_features, crop_windows, from_window
 from perception.affordx.text import Prompt, pronoun_prompt, shared_prompt_encoder
 from perception.knowledge.model import normalize_task
 
 SCORE_FLOOR = 0.05
-DECODES = ("dense", "queries")
+DECODES = ("auto", "refined", "dense", "queries")  # auto: refined when the checkpoint has a refiner, else dense
 DENSE_NMS_IOU = 0.5
 MASK_QUERY_IOU = 0.5  # a dense detection borrows a query's mask when their boxes overlap this much
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "assets" / "affordx" / "slim.safetensors"
@@ -68,6 +71,47 @@ def mask_logit_threshold(meta: dict) -> float:
     return float(np.log(alpha / (1.0 - alpha)))
 
 
+def pixel_boxes(boxes: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """Normalised cxcywh boxes -> xyxy in the input image's pixels, clamped to it."""
+    height, width = size
+    return cxcywh_to_xyxy(boxes.float().cpu()).clamp(0, 1) * torch.tensor([width, height, width, height])
+
+
+def dense_proposals(out: dict, i: int, size: tuple[int, int], limit: int,
+                    score: str = "objectness") -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Image ``i``'s dense boxes (pixels) after NMS, best ``limit`` first: (boxes, scores, tokens).
+
+    ``score`` ranks them: ``objectness`` (P(object), what the refiner re-looks at) or ``task``
+    (sqrt(P(object) x P(affords the task)), the dense decode's score)."""
+    logits = out["dense_logits"][i].float().cpu()
+    scores = logits[:, 0].sigmoid()
+    if score == "task":
+        scores = (scores * logits[:, 1].sigmoid()).sqrt()
+    boxes = pixel_boxes(out["dense_boxes"][i], size)
+    keep = nms(boxes, scores, DENSE_NMS_IOU, limit)
+    return boxes[keep], scores[keep], keep
+
+
+def paste_masks(logits: torch.Tensor, windows: torch.Tensor, boxes: torch.Tensor,
+                size: tuple[int, int]) -> torch.Tensor:
+    """[N, m, m] mask logits in their windows -> [N, H, W] bool image masks, cut to ``boxes``."""
+    height, width = size
+    masks = torch.zeros(len(logits), height, width, dtype=torch.bool)
+    for k in range(len(logits)):
+        x0, y0 = (int(max(0.0, float(v))) for v in boxes[k, :2])
+        x1, y1 = int(min(width, np.ceil(float(boxes[k, 2])))), int(min(height, np.ceil(float(boxes[k, 3]))))
+        if x1 <= x0 or y1 <= y0:
+            continue
+        wx0, wy0, wx1, wy1 = (float(v) for v in windows[k])
+        xs = (torch.arange(x0, x1, dtype=torch.float32) + 0.5 - wx0) / (wx1 - wx0) * 2 - 1
+        ys = (torch.arange(y0, y1, dtype=torch.float32) + 0.5 - wy0) / (wy1 - wy0) * 2 - 1
+        grid = torch.stack(torch.meshgrid(xs, ys, indexing="xy"), -1)[None]
+        sampled = F.grid_sample(logits[k][None, None].float(), grid, mode="bilinear",
+                                padding_mode="border", align_corners=False)[0, 0]
+        masks[k, y0:y1, x0:x1] = sampled > 0
+    return masks
+
+
 def inside_boxes(boxes: torch.Tensor, height: int, width: int) -> torch.Tensor:
     """[N, H, W] bool: which pixel centres lie inside each xyxy pixel box. A mask is cut to its
     own box (as Mask R-CNN does), since the stride-8 mask logits bleed into neighbours."""
@@ -84,9 +128,16 @@ class AffordX:
 
     def __init__(self, net: AffordXNet, bank: MemoryBank, bank_tasks: list[str],
                  task_embeddings: np.ndarray | None, prompt: str, unseen_similarity: float,
-                 device: torch.device, meta: dict | None = None, decode: str = "dense"):
+                 device: torch.device, meta: dict | None = None, decode: str = "auto",
+                 refiner: CropRefiner | None = None):
         if decode not in DECODES:
             raise ValueError(f"decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
+        if decode == "refined" and refiner is None:
+            raise ValueError("decode: 'refined' needs a checkpoint with a crop refiner "
+                             "(afx train's refine stage); use 'dense' or 'queries'")
+        if decode == "auto":
+            decode = "refined" if refiner is not None else "dense"
+        self.refiner = refiner.eval().to(device) if refiner is not None else None
         self.decode = decode
         self.net = net.eval().to(device)
         self.config = net.config
@@ -101,12 +152,14 @@ class AffordX:
         self.text = shared_prompt_encoder(self.config.max_text_len, str(device))
         self._bank_for: dict[str, str | None] = {}
         self.mask_threshold = mask_logit_threshold(self.meta)
+        self._task_embeddings: dict[str, torch.Tensor] = {}
 
     @staticmethod
-    def from_checkpoint(path: str | Path, device: str = "cpu", decode: str = "dense") -> "AffordX":
+    def from_checkpoint(path: str | Path, device: str = "cpu", decode: str = "auto") -> "AffordX":
         checkpoint = load_checkpoint(path)
         net = AffordXNet(checkpoint.model)
         load_weights(net, checkpoint, path)
+        refiner = load_refiner(checkpoint, path)
         bank = MemoryBank(1, checkpoint.model.d_model)
         embeddings = None
         if checkpoint.bank:
@@ -120,7 +173,7 @@ class AffordX:
                 embeddings = checkpoint.bank["bank.task_embeddings"].float().numpy()
         similarity = float(checkpoint.meta.get("distill", {}).get("unseen_similarity", 0.5))
         return AffordX(net, bank, checkpoint.bank_tasks, embeddings, checkpoint.prompt,
-                       similarity, resolve_device(device), checkpoint.meta, decode)
+                       similarity, resolve_device(device), checkpoint.meta, decode, refiner)
 
     def bank_task(self, task: str) -> str | None:
         """The bank whose centres ``task`` uses (None: keep the raw pronoun feature)."""
@@ -174,18 +227,51 @@ class AffordX:
 
         with torch.inference_mode():
             out = self.net(features, **text, select=select if any(banks) else None)
+        if self.decode == "refined":
+            return [self._refined_detections(out, i, images[i], tasks[i]) for i in range(len(images))]
         return [self._detections(out, i, sizes[i]) for i in range(len(images))]
+
+    def task_embedding(self, task: str) -> torch.Tensor:
+        """The refiner's text input: the MiniLM sentence embedding of the pronoun prompt."""
+        key = " ".join(task.split())
+        if key not in self._task_embeddings:
+            self._task_embeddings[key] = torch.from_numpy(
+                self.text.sentence_embeddings([pronoun_prompt(key).text])[0])
+        return self._task_embeddings[key]
+
+    def _refined_detections(self, out: dict, i: int, rgb: np.ndarray, task: str) -> list[Detection]:
+        size = rgb.shape[:2]
+        proposals, _, tokens = dense_proposals(out, i, size, self.refiner.config.proposals)
+        if not len(proposals):
+            return []
+        windows = crop_windows(proposals, self.refiner.config)
+        image = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1).to(self.device)
+        features = crop_features(self.backbone, image, windows.to(self.device), self.refiner.config.side)
+        with torch.inference_mode():
+            seen = self.refiner.encode(features)
+            text = self.task_embedding(task).to(self.device)[None].expand(len(windows), -1)
+            affordance = self.refiner.affordance(seen["vector"], text).float().cpu()
+        objectness = seen["objectness"].float().cpu()
+        scores = (objectness.sigmoid() * affordance.sigmoid()).sqrt()
+        height, width = size
+        boxes = from_window(seen["boxes"].float().cpu(), windows)
+        boxes = boxes.clamp(min=0).minimum(torch.tensor([width, height, width, height], dtype=torch.float32))
+        keep = nms(boxes, scores, DENSE_NMS_IOU, self.config.queries)
+        keep = keep[scores[keep] >= SCORE_FLOOR]
+        if len(keep) == 0:
+            return []
+        masks = paste_masks(seen["masks"][keep].cpu(), windows[keep], boxes[keep], size)
+        return [Detection(tuple(boxes[j].tolist()), masks[n].numpy(), float(scores[j]),
+                          extras={"token": int(tokens[j]), "objectness": float(objectness[j].sigmoid()),
+                                  "affordance": float(affordance[j].sigmoid())})
+                for n, j in enumerate(keep.tolist())]
 
     def _detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:
         if self.decode == "dense":
             return self._dense_detections(out, i, size)
         return self._query_detections(out, i, size)
 
-    @staticmethod
-    def _pixel_boxes(boxes: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
-        """Normalised cxcywh boxes -> xyxy in the input image's pixels, clamped to it."""
-        height, width = size
-        return cxcywh_to_xyxy(boxes.float().cpu()).clamp(0, 1) * torch.tensor([width, height, width, height])
+    _pixel_boxes = staticmethod(pixel_boxes)
 
     def _query_masks(self, out: dict, i: int, queries: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
         masks = F.interpolate(out["masks"][i, queries][None].float(), size=size,
@@ -194,21 +280,18 @@ class AffordX:
 
     def _dense_detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:
         height, width = size
-        logits = out["dense_logits"][i].float().cpu()
-        scores = (logits[:, 0].sigmoid() * logits[:, 1].sigmoid()).sqrt()
-        boxes = self._pixel_boxes(out["dense_boxes"][i], size)
-        keep = nms(boxes, scores, DENSE_NMS_IOU, self.config.queries)
-        keep = keep[scores[keep] >= SCORE_FLOOR]
+        boxes, scores, keep = dense_proposals(out, i, size, self.config.queries, "task")
+        above = scores >= SCORE_FLOOR
+        boxes, scores, keep = boxes[above], scores[above], keep[above]
         if len(keep) == 0:
             return []
-        boxes = boxes[keep]
         masks = inside_boxes(boxes, height, width)
         overlap, _ = pairwise_iou(boxes, self._pixel_boxes(out["boxes"][i], size))
         best_iou, best_query = overlap.max(1)
         borrow = best_iou >= MASK_QUERY_IOU
         if borrow.any():
             masks[borrow] &= self._query_masks(out, i, best_query[borrow], size)
-        return [Detection(tuple(boxes[j].tolist()), masks[j].numpy(), float(scores[keep[j]]),
+        return [Detection(tuple(boxes[j].tolist()), masks[j].numpy(), float(scores[j]),
                           extras={"token": int(keep[j]),
                                   "query": int(best_query[j]) if borrow[j] else None})
                 for j in range(len(keep))]

@@ -34,7 +34,7 @@ from perception.affordx.checkpoint import Checkpoint, load_checkpoint, load_weig
 from perception.affordx.config import STAGES, StageConfig, TrainConfig, config_to_dict
 from perception.affordx.data import Sampler, prompts_for
 from perception.affordx.distill import (MemoryBank, cluster_loss, soft_binary_target_loss)
-from perception.affordx.features import load_or_build
+from perception.affordx.features import load_or_build, split_groups
 from perception.affordx.inference import resolve_device
 from perception.affordx.losses import criterion
 from perception.affordx.model import AffordXNet, count_parameters
@@ -118,6 +118,8 @@ class Trainer:
         if (directory / "final.safetensors").is_file():
             self.log(f"stage {stage.name}: already finished, skipped")
             return self._load_net(directory / "final.safetensors"), {}
+        if stage.name == "refine":
+            return self.run_refine(stage, directory)
         sampler = self.sampler()
         torch.manual_seed(cfg.seed + index)
         if stage.init_from:
@@ -176,6 +178,49 @@ class Trainer:
                           batches=cfg.distill.prefill_batches * 2, offset=3 * 10**6)
         self._save(directory / "final", net, bank, stage, step)
         return net, terms
+
+    def run_refine(self, stage: StageConfig, directory: Path) -> tuple[AffordXNet, dict]:
+        """The second stage: crops around a finished network's proposals, then the refiner's
+        heads on their cached features. Not resumable mid-way (a rerun starts it again)."""
+        from perception.affordx.inference import AffordX
+        from perception.affordx.refiner_train import (AffordanceTable, build_crop_set,
+                                                      objectness_proposals, train_refiner)
+        from perception.datasets.simaff import RecordStore
+
+        source = Path(stage.init_checkpoint) if stage.init_checkpoint else \
+            self.out / stage.init_from / "final.safetensors"
+        model = AffordX.from_checkpoint(source, device=str(self.device), decode="dense")
+        refine, started = self.config.refine, time.time()
+        groups = split_groups(self.data, "train")
+        if self.config.train_groups:
+            groups = groups[: self.config.train_groups]
+        records = [r for r in RecordStore(self.data).records() if r.split == "train" and r.group in groups]
+        records = records[: refine.images]
+        if not records:
+            raise ValueError(f"{self.data}: no finished train scene groups to crop for the refine stage")
+        propose = objectness_proposals(model.net, model.backbone, model.text, model.bank_task, model.bank,
+                                       refine.crop.proposals,
+                                       (self.model_config.input_width, self.model_config.input_height),
+                                       self.device)
+        crops = build_crop_set(records, self.data / "images", propose, model.backbone, refine,
+                               self.config.seed, self.progress)
+        self.log(f"refine: {len(crops)} crops of {len(records)} images "
+                 f"({float(crops.on_object.float().mean()):.0%} on an object), {time.time() - started:.0f} s")
+        table = AffordanceTable(self.kb, model.text.sentence_embeddings)
+        refiner, last = train_refiner(crops, table, refine, stage.steps, stage.lr, self.config.seed,
+                                      self.config.weight_decay, directory / "log.jsonl", self.progress)
+        checkpoint = load_checkpoint(source)
+        checkpoint.refiner = refiner.state_dict()
+        checkpoint.meta["refiner"] = {
+            "config": dataclasses.asdict(refine.crop),
+            "training": {"source": str(source), "images": len(records), "crops": len(crops),
+                         "steps": stage.steps, "lr": stage.lr, "seconds": round(time.time() - started, 1),
+                         "last_losses": {k: round(v, 4) for k, v in last.items()},
+                         "settings": dataclasses.asdict(refine), "data": str(self.data),
+                         "dataset_seed": _dataset_seed(self.data)}}
+        checkpoint.meta["stage"] = stage.name
+        save_checkpoint(directory / "final", checkpoint)
+        return model.net, last
 
     def learning_rate(self, stage: StageConfig, step: int) -> float:
         """Linear warm-up, then cosine decay to a tenth of the stage's rate."""
@@ -296,7 +341,8 @@ def plot_losses(out: Path) -> Path | None:
     figure, axes = plt.subplots(1, len(logs), figsize=(5 * len(logs), 3.6), squeeze=False)
     for axis, (stage, rows) in zip(axes[0], logs.items()):
         steps = np.array([r["step"] for r in rows])
-        for key in ("total", "token", "l1", "giou", "dice", "dense", "cluster", "soft_target"):
+        for key in ("total", "token", "l1", "giou", "dice", "dense", "cluster", "soft_target",
+                    "objectness", "mask", "affordance"):
             if key in rows[0]:
                 values = np.array([r[key] for r in rows])
                 window = min(20, len(values))

@@ -1,0 +1,214 @@
+"""Training of the crop refiner (``refiner``) on top of a trained Afford-X network.
+
+The refiner learns from the proposals the network really makes: every training image is run
+through the finished network with its own task, its ``proposals`` best dense boxes by
+objectness (after NMS) are cropped, and so is one jittered copy of every annotated box (so that
+each object has at least one crop on it). The frozen backbone's features of all crops are
+computed once and kept in memory as float16 (about 25 KB a crop at side 96), so a training step
+costs only the small heads. A crop is *on* the annotated object it overlaps most when that
+IoU is at least ``on_object_iou``: then it is an objectness positive, regresses that object's
+box and mask, and is asked about tasks: half the time a task the object's category serves
+(target 1 / rank in the knowledge base), else any seen task (target 0 unless it serves). Crops
+on nothing have objectness 0 and affordance 0 for every task.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+from PIL import Image
+from torch.nn import functional as F
+from tqdm import tqdm
+
+from perception.affordx.boxes import elementwise_giou, pairwise_iou
+from perception.affordx.losses import dice_loss
+from perception.affordx.config import RefineConfig
+from perception.affordx.refiner import CropRefiner, crop_features, crop_windows, sample_crops, to_window
+from perception.knowledge import KnowledgeBase
+
+
+@dataclass
+class CropSet:
+    """Cached crop features and targets (float16 features; row i of every array is crop i)."""
+
+    features: dict[int, torch.Tensor]
+    on_object: torch.Tensor  # [N] bool
+    boxes: torch.Tensor  # [N, 4] target box in window coordinates (on-object rows)
+    masks: torch.Tensor  # [N, m, m] uint8 target mask in the window (on-object rows)
+    categories: list[str | None]
+
+    def __len__(self) -> int:
+        return len(self.categories)
+
+
+def _jittered(boxes: torch.Tensor, amount: float, rng: np.random.Generator) -> torch.Tensor:
+    size = boxes[:, 2:] - boxes[:, :2]
+    centre = (boxes[:, :2] + boxes[:, 2:]) / 2 + torch.from_numpy(
+        rng.uniform(-amount, amount, (len(boxes), 2))).float() * size
+    size = size * torch.from_numpy(np.exp(rng.uniform(-amount, amount, (len(boxes), 2)))).float()
+    return torch.cat([centre - size / 2, centre + size / 2], 1)
+
+
+def build_crop_set(records, image_root: Path, proposer: Callable[[np.ndarray, str], torch.Tensor],
+                   backbone, config: RefineConfig, seed: int = 0, progress: bool = True) -> CropSet:
+    """Crops of ``records`` (SimAff ``ImageRecord``s) around proposals and jittered annotations.
+
+    ``proposer(rgb, task)`` returns a network's [K, 4] xyxy pixel proposals for an image."""
+    from perception.datasets.simaff import rle_to_mask
+
+    rng = np.random.default_rng(seed)
+    crop, m = config.crop, config.crop.mask_size
+    parts: dict[int, list[torch.Tensor]] = {8: [], 16: [], 32: []}
+    on_object, target_boxes, target_masks, categories = [], [], [], []
+    for record in tqdm(records, desc="refiner crops", disable=not progress):
+        rgb = np.asarray(Image.open(image_root / record.file_name).convert("RGB"))
+        proposals = proposer(rgb, record.task)
+        annotations = record.annotations
+        gt = torch.tensor([[a.bbox[0], a.bbox[1], a.bbox[0] + a.bbox[2], a.bbox[1] + a.bbox[3]]
+                           for a in annotations], dtype=torch.float32).reshape(-1, 4)
+        boxes = torch.cat([proposals, _jittered(gt, config.jitter, rng)]) if len(gt) else proposals
+        if not len(boxes):
+            continue
+        windows = crop_windows(boxes, crop)
+        image = torch.from_numpy(rgb.copy()).permute(2, 0, 1)
+        features = crop_features(backbone, image, windows, crop.side)
+        for stride in parts:
+            parts[stride].append(features[stride].half())
+        match = torch.full((len(boxes),), -1, dtype=torch.long)
+        if len(gt):
+            iou, _ = pairwise_iou(boxes, gt)
+            best_iou, best = iou.max(1)
+            match = torch.where(best_iou >= config.on_object_iou, best, match)
+        window_masks = torch.zeros(len(boxes), m, m, dtype=torch.uint8)
+        window_boxes = torch.zeros(len(boxes), 4)
+        hit = torch.nonzero(match >= 0).flatten()
+        if len(hit):
+            instance = torch.from_numpy(np.stack([rle_to_mask(a.segmentation) for a in annotations])
+                                        .astype(np.float32))
+            sampled = torch.stack([sample_crops(instance[int(match[k])][None], windows[k][None], m)[0, 0]
+                                   for k in hit.tolist()])
+            window_masks[hit] = (sampled >= 0.5).to(torch.uint8)
+            window_boxes[hit] = to_window(gt[match[hit]], windows[hit])
+        on_object.append(match >= 0)
+        target_boxes.append(window_boxes)
+        target_masks.append(window_masks)
+        categories += [annotations[int(j)].category if j >= 0 else None for j in match.tolist()]
+    if not categories:
+        raise ValueError("refiner: the training images gave no crops")
+    return CropSet({s: torch.cat(v) for s, v in parts.items()}, torch.cat(on_object),
+                   torch.cat(target_boxes), torch.cat(target_masks), categories)
+
+
+class AffordanceTable:
+    """Targets 1 / rank of every (category, seen task) pair, and the tasks' text embeddings."""
+
+    def __init__(self, kb: KnowledgeBase, sentence_embeddings: Callable[[list[str]], np.ndarray]):
+        from perception.affordx.text import pronoun_prompt
+
+        self.tasks = list(kb.task_names("seen"))
+        self.categories = list(kb.categories)
+        self.index = {c: i for i, c in enumerate(self.categories)}
+        table = np.zeros((len(self.categories), len(self.tasks)), np.float32)
+        for t, name in enumerate(self.tasks):
+            for c, category in enumerate(self.categories):
+                rank = kb.rank(name, category)
+                if rank:
+                    table[c, t] = 1.0 / rank
+        self.table = torch.from_numpy(table)
+        self.embeddings = torch.from_numpy(
+            sentence_embeddings([pronoun_prompt(t).text for t in self.tasks]))
+        self.serving = [torch.nonzero(self.table[c] > 0).flatten() for c in range(len(self.categories))]
+
+
+def refiner_losses(refiner: CropRefiner, crops: CropSet, rows: torch.Tensor, table: AffordanceTable,
+                   config: RefineConfig, rng: np.random.Generator) -> tuple[torch.Tensor, dict]:
+    features = {s: f[rows] for s, f in crops.features.items()}
+    out = refiner.encode(features)
+    on = crops.on_object[rows]
+    terms = {"objectness": F.binary_cross_entropy_with_logits(out["objectness"], on.float())}
+    zero = out["objectness"].sum() * 0
+    if on.any():
+        target = crops.boxes[rows][on]
+        terms["l1"] = config.box_weight * F.l1_loss(out["boxes"][on], target)
+        terms["giou"] = config.giou_weight * (1 - elementwise_giou(out["boxes"][on], target)).mean()
+        logits = out["masks"][on].flatten(1)
+        mask_target = crops.masks[rows][on].float().flatten(1)
+        terms["mask"] = config.mask_weight * (F.binary_cross_entropy_with_logits(logits, mask_target)
+                                              + dice_loss(logits, mask_target).mean())
+    else:
+        terms |= {"l1": zero, "giou": zero, "mask": zero}
+    # each crop asked about tasks_per_crop tasks: half served by its category (when it has one)
+    k = config.tasks_per_crop
+    task_ids = torch.from_numpy(rng.integers(len(table.tasks), size=(len(rows), k)))
+    category_ids = torch.tensor([table.index.get(crops.categories[int(r)], -1) if bool(crops.on_object[r])
+                                 else -1 for r in rows])
+    for i, c in enumerate(category_ids.tolist()):
+        if c >= 0 and len(table.serving[c]):
+            choices = table.serving[c]
+            task_ids[i, : k // 2] = choices[torch.from_numpy(rng.integers(len(choices), size=k // 2))]
+    targets = torch.where(category_ids[:, None] >= 0,
+                          table.table[category_ids.clamp(min=0)[:, None], task_ids],
+                          torch.zeros_like(task_ids, dtype=torch.float32))
+    vectors = out["vector"][:, None].expand(-1, k, -1).reshape(len(rows) * k, -1)
+    logits = refiner.affordance(vectors, table.embeddings[task_ids.flatten()])
+    terms["affordance"] = F.binary_cross_entropy_with_logits(logits, targets.flatten())
+    return sum(terms.values()), {name: float(value.detach()) for name, value in terms.items()}
+
+
+def train_refiner(crops: CropSet, table: AffordanceTable, config: RefineConfig, steps: int, lr: float,
+                  seed: int = 0, weight_decay: float = 1e-4, log_file: Path | None = None,
+                  progress: bool = True) -> tuple[CropRefiner, dict]:
+    """Fit a fresh refiner on cached crops (one-cycle learning rate peaking at ``lr``); returns
+    it and the mean losses of the last 100 steps."""
+    torch.manual_seed(seed)
+    refiner = CropRefiner(config.crop)
+    optimiser = torch.optim.AdamW(refiner.parameters(), lr=lr, weight_decay=weight_decay)
+    schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, lr, total_steps=steps, pct_start=0.05)
+    rng = np.random.default_rng(seed)
+    history: list[dict] = []
+    handle = log_file.open("w", encoding="utf-8") if log_file else None
+    started = time.time()
+    try:
+        for step in tqdm(range(1, steps + 1), desc="refine", disable=not progress):
+            rows = torch.from_numpy(rng.integers(len(crops), size=config.batch_size))
+            total, terms = refiner_losses(refiner, crops, rows, table, config, rng)
+            optimiser.zero_grad()
+            total.backward()
+            optimiser.step()
+            schedule.step()
+            terms["total"] = float(total.detach())
+            history.append(terms)
+            if handle:
+                handle.write(json.dumps({"step": step, **{k: round(v, 5) for k, v in terms.items()}}) + "\n")
+    finally:
+        if handle:
+            handle.close()
+    last = {k: float(np.mean([h[k] for h in history[-100:]])) for k in history[-1]}
+    last["seconds"] = time.time() - started
+    return refiner.eval(), last
+
+
+def objectness_proposals(net, backbone, text, bank_task, bank, limit: int, input_size: tuple[int, int],
+                         device: torch.device):
+    """A ``proposer`` for ``build_crop_set``: the network's dense boxes ranked by objectness."""
+    from perception.affordx.inference import dense_proposals, image_features
+    from perception.affordx.text import pronoun_prompt
+
+    def propose(rgb: np.ndarray, task: str) -> torch.Tensor:
+        small = np.array(Image.fromarray(rgb).resize(input_size, Image.BILINEAR))
+        features = image_features(backbone, small[None], device)
+        prompt = text.batch([pronoun_prompt(task)], device)
+        chosen = bank_task(task)
+        with torch.inference_mode():
+            out = net(features, **prompt,
+                      select=(lambda f: bank.select([chosen], f)) if chosen else None)
+        boxes, _, _ = dense_proposals(out, 0, rgb.shape[:2], limit)
+        return boxes
+
+    return propose

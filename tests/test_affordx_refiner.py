@@ -1,0 +1,146 @@
+"""The crop refiner: window geometry, crops, pasted masks, its losses, checkpoints and decoding."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from perception.affordx import AffordX, CheckpointError
+from perception.affordx.checkpoint import load_checkpoint, save_checkpoint
+from perception.affordx.config import RefineConfig, RefinerConfig
+from perception.affordx.inference import paste_masks
+from perception.affordx.refiner import (CropRefiner, crop_windows, from_window, sample_crops,
+                                        to_window)
+from perception.affordx.refiner_train import AffordanceTable, CropSet, refiner_losses, train_refiner
+from perception.knowledge import load_knowledge_base
+from tests.affordx_support import one_thread  # noqa: F401 (autouse fixture)
+from tests.test_affordx_checkpoint import TASK, tiny_checkpoint  # noqa: F401 (fixture)
+
+SMALL = RefinerConfig(side=64, proposals=5, hidden=32, mask_size=8)
+
+
+def test_windows_are_square_centred_and_never_tiny() -> None:
+    boxes = torch.tensor([[10.0, 20, 30, 60], [0, 0, 2, 2]])
+    windows = crop_windows(boxes, RefinerConfig(context=2.0, min_window=24.0))
+    sides = windows[:, 2:] - windows[:, :2]
+    assert torch.allclose(sides[:, 0], sides[:, 1])
+    assert sides[:, 0].tolist() == [80.0, 24.0]  # 2 x the longer side; the floor for a 2 px box
+    torch.testing.assert_close((windows[:, :2] + windows[:, 2:]) / 2, (boxes[:, :2] + boxes[:, 2:]) / 2)
+    inner = torch.tensor([[0.25, 0.1, 0.5, 0.9]])
+    torch.testing.assert_close(to_window(from_window(inner, windows[:1]), windows[:1]), inner)
+
+
+def test_a_crop_reads_its_window_and_is_zero_outside_the_image() -> None:
+    image = torch.zeros(1, 40, 60)
+    image[0, 10:20, 30:50] = 200.0  # a bright 20 x 10 block
+    crops = sample_crops(image, torch.tensor([[30.0, 10, 50, 20], [0, 0, 20, 10], [50, 30, 70, 50]]), 16)
+    assert crops.shape == (3, 1, 16, 16)
+    inner = crops[0, 0, 1:-1]  # the edge rows sample half a pixel beyond the block: a blend
+    assert torch.allclose(inner, torch.full_like(inner, 200.0))
+    assert crops[0, 0, [0, -1]].min() > 100
+    assert crops[1].abs().max() == 0
+    assert crops[2][0, :8, :8].abs().max() == 0 and crops[2][0, 10:, 10:].abs().max() == 0  # off the image
+
+
+def test_pasted_masks_land_inside_their_boxes() -> None:
+    logits = torch.full((2, 8, 8), -5.0)
+    logits[0, :, :4] = 5.0  # the left half of the first window
+    windows = torch.tensor([[10.0, 10, 26, 26], [0, 0, 16, 16]])
+    boxes = torch.tensor([[12.0, 12, 24, 24], [0, 0, 16, 16]])
+    masks = paste_masks(logits, windows, boxes, (30, 40))
+    assert masks.shape == (2, 30, 40)
+    ys, xs = np.nonzero(masks[0].numpy())
+    assert xs.min() == 12 and xs.max() == 17 and ys.min() == 12 and ys.max() == 23
+    assert not masks[1].any()
+
+
+def test_affordance_targets_are_one_over_rank() -> None:
+    kb = load_knowledge_base()
+    table = AffordanceTable(kb, lambda texts: np.zeros((len(texts), 384), np.float32))
+    task = kb.task(TASK)
+    t = table.tasks.index(TASK)
+    for category, rank in zip(task.categories, task.ranks):
+        assert table.table[table.index[category], t] == pytest.approx(1.0 / rank)
+    assert table.table[table.index["knife"], t] == 0
+    assert t in table.serving[table.index[task.categories[0]]].tolist()
+
+
+def _crop_set(n: int, config: RefinerConfig, categories: list[str | None]) -> CropSet:
+    generator = torch.Generator().manual_seed(0)
+    side = config.side
+    features = {s: torch.randn(n, c, side // s, side // s, generator=generator).half()
+                for s, c in ((8, 40), (16, 112), (32, 320))}
+    on = torch.tensor([c is not None for c in categories])
+    boxes = torch.tensor([[0.3, 0.3, 0.7, 0.7]]).repeat(n, 1)
+    masks = torch.zeros(n, config.mask_size, config.mask_size, dtype=torch.uint8)
+    masks[:, 2:6, 2:6] = 1
+    return CropSet(features, on, boxes, masks, categories)
+
+
+def test_the_losses_fall_while_fitting_a_small_crop_set() -> None:
+    kb = load_knowledge_base()
+    rng = np.random.default_rng(0)
+    table = AffordanceTable(kb, lambda texts: rng.normal(size=(len(texts), 384)).astype(np.float32))
+    categories = (["mug", "knife", None, "pen"] * 8)
+    crops = _crop_set(len(categories), SMALL, categories)
+    config = RefineConfig(crop=SMALL, batch_size=16)
+    refiner = CropRefiner(SMALL)
+    rows = torch.arange(len(categories))
+    before, terms = refiner_losses(refiner, crops, rows, table, config, np.random.default_rng(1))
+    assert set(terms) == {"objectness", "l1", "giou", "mask", "affordance"}
+    trained, last = train_refiner(crops, table, config, steps=60, lr=3e-3, progress=False)
+    after, _ = refiner_losses(trained, crops, rows, table, config, np.random.default_rng(1))
+    assert float(after.detach()) < 0.6 * float(before.detach())
+    assert last["total"] < float(before.detach()) and last["seconds"] >= 0
+
+
+def _with_refiner(source: Path, folder: Path) -> Path:
+    checkpoint = load_checkpoint(source)
+    torch.manual_seed(0)
+    checkpoint.refiner = CropRefiner(SMALL).state_dict()
+    checkpoint.meta["refiner"] = {"config": dataclasses.asdict(SMALL), "training": {}}
+    path = folder / "refined.safetensors"
+    save_checkpoint(path, checkpoint)
+    return path
+
+
+def test_a_checkpoint_with_a_refiner_decodes_refined_by_default(tiny_checkpoint: Path, tmp_path: Path) -> None:  # noqa: F811
+    path = _with_refiner(tiny_checkpoint, tmp_path)
+    model = AffordX.from_checkpoint(path)
+    assert model.decode == "refined" and model.refiner.config == SMALL
+    rgb = np.random.default_rng(3).integers(0, 255, (90, 200, 3), dtype=np.uint8)
+    detections = model.predict(rgb, TASK)
+    assert detections and len(detections) <= SMALL.proposals
+    scores = [d.score for d in detections]
+    assert scores == sorted(scores, reverse=True)
+    for d in detections:
+        assert d.mask.shape == (90, 200) and d.mask.dtype == bool
+        x0, y0, x1, y1 = d.box
+        assert 0 <= x0 <= x1 <= 200 and 0 <= y0 <= y1 <= 90
+        assert d.score == pytest.approx(np.sqrt(d.extras["objectness"] * d.extras["affordance"]), rel=1e-5)
+    assert AffordX.from_checkpoint(path, decode="dense").predict(rgb, TASK)
+    with pytest.raises(ValueError, match=r"^decode: 'refined' needs a checkpoint with a crop refiner"):
+        AffordX.from_checkpoint(tiny_checkpoint, decode="refined")
+
+
+def test_a_refiner_that_does_not_fit_its_config_is_one_line(tiny_checkpoint: Path, tmp_path: Path) -> None:  # noqa: F811
+    path = _with_refiner(tiny_checkpoint, tmp_path)
+    meta_path = path.with_suffix(".json")
+    meta = json.loads(meta_path.read_text())
+    meta["refiner"]["config"]["hidden"] = 48
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match=r"refined.safetensors: refiner weights do not fit refiner.config"):
+        AffordX.from_checkpoint(path)
+    meta["refiner"]["config"]["blur"] = 1
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match=r"refiner.config has fields this code does not know: \['blur'\]"):
+        AffordX.from_checkpoint(path)
+    del meta["refiner"]
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match=r"refined.json: refiner tensors without a refiner.config field"):
+        AffordX.from_checkpoint(path)
