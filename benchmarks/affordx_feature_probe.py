@@ -1,7 +1,7 @@
 """How well do the frozen EfficientNet-Lite0 features tell SimAff's categories apart?
 
     .venv/bin/python benchmarks/affordx_feature_probe.py --data data/simaff [--train-groups 4]
-        [--sizes 320x240,640x480] [--per-group 500] [--json OUT]
+        [--sizes 320x240,640x480] [--crop-sides 96,128] [--per-group 500] [--json OUT]
 
 Afford-X's backbone is frozen, so whatever its features cannot separate, the small transformer
 on top has to recover from context or not at all. This probe measures that ceiling without any
@@ -13,6 +13,12 @@ val accuracy is accuracy on object instances never seen in training. Each ``--si
 the backbone's input size (SimAff renders 320x240; 640x480 is the same image upsampled, and the
 head camera's native size). Accuracy is reported overall and by instance area in pixels of the
 dataset image, since small objects suffer most from coarse features.
+
+``--crop-sides 96,128`` adds the crop refiner's view (perception/affordx/refiner.py): every
+instance cropped from the dataset image (a square of 1.3x its box's longer side) and resampled
+to S x S, probed twice: features under the crop's mask (strides 8, 16, 32 and the 1280-channel
+ImageNet head) and the stride-32 mean without a mask (what a second stage that knows only the
+box can use).
 """
 
 from __future__ import annotations
@@ -75,6 +81,52 @@ def pooled_instances(data: Path, groups: list[int], size: tuple[int, int], limit
     return torch.cat(features), categories, np.array(areas)
 
 
+CROP_CONTEXT = 1.3
+
+
+def pooled_crops(data: Path, groups: list[int], side: int, limit: int):
+    """({"masked": [N, 1752], "mean32": [N, 320]}, categories, areas) of every instance's crop."""
+    import numpy as np
+    import torch
+    from PIL import Image
+    from torch.nn import functional as F
+
+    from perception.affordx.backbone import EfficientNetLite0, load_pretrained_lite0
+    from perception.datasets.simaff import rle_to_mask
+
+    backbone = load_pretrained_lite0()
+    masked, mean32, categories, areas = [], [], [], []
+    for group in groups:
+        for record in _records(data, group, limit):
+            if not record.annotations:
+                continue
+            image = Image.open(data / "images" / record.file_name).convert("RGB")
+            crops, masks = [], []
+            for annotation in record.annotations:
+                x, y, w, h = annotation.bbox
+                half = max(w, h) * CROP_CONTEXT / 2 + 2
+                window = tuple(int(round(v)) for v in (x + w / 2 - half, y + h / 2 - half,
+                                                       x + w / 2 + half, y + h / 2 + half))
+                crops.append(np.asarray(image.crop(window).resize((side, side), Image.BILINEAR)))
+                mask = Image.fromarray(rle_to_mask(annotation.segmentation).astype(np.uint8) * 255)
+                masks.append(np.asarray(mask.crop(window).resize((side, side), Image.BILINEAR)) / 255.0)
+            weights = torch.from_numpy(np.stack(masks)).float()[:, None]
+            with torch.inference_mode():
+                maps = backbone.features(EfficientNetLite0.normalize(
+                    torch.from_numpy(np.stack(crops)).permute(0, 3, 1, 2)))
+                maps["head"] = F.relu6(backbone._bn1(backbone._conv_head(maps[32])))
+
+                def under_mask(fmap):
+                    w = F.adaptive_avg_pool2d(weights, fmap.shape[-2:])[:, 0] + 1e-6
+                    return torch.einsum("nchw,nhw->nc", fmap, w) / w.sum((1, 2))[:, None]
+
+                masked.append(torch.cat([under_mask(maps[k]) for k in (8, 16, 32, "head")], 1))
+                mean32.append(maps[32].mean((2, 3)))
+            categories += [a.category for a in record.annotations]
+            areas += [a.area for a in record.annotations]
+    return {"masked": torch.cat(masked), "mean32": torch.cat(mean32)}, categories, np.array(areas)
+
+
 def linear_probe(train, test, iterations: int = 500, weight_decay: float = 1e-4):
     """Train accuracy, and test predictions against test labels, of a softmax classifier."""
     import torch
@@ -107,6 +159,7 @@ def main() -> None:
     parser.add_argument("--train-groups", type=int, default=4)
     parser.add_argument("--per-group", type=int, default=500, help="Images read per scene group.")
     parser.add_argument("--sizes", default="320x240,640x480")
+    parser.add_argument("--crop-sides", default="", help="Also probe instance crops at these sides, e.g. 96,128.")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
 
@@ -122,24 +175,34 @@ def main() -> None:
     if not train_groups or not val_groups:
         sys.exit(f"error: {args.data}: needs finished train and val scene groups (afx dataset generate)")
     results = []
-    for text in args.sizes.split(","):
+
+    def record(label: str, train, val, area, started: float) -> None:
+        train_accuracy, correct = linear_probe(train, val)
+        buckets = {}
+        for low, high in AREA_BUCKETS:
+            chosen = (area >= low) & (area < (high or float("inf")))
+            name = f"{low}-{high}" if high else f">={low}"
+            buckets[name] = {"instances": int(chosen.sum()),
+                             "accuracy": float(correct[chosen].mean()) if chosen.any() else None}
+        results.append({"input": label, "train_groups": train_groups, "val_group": val_groups[0],
+                        "train_instances": len(train[1]), "val_instances": len(val[1]),
+                        "train_accuracy": train_accuracy, "val_accuracy": float(correct.mean()),
+                        "val_by_area": buckets, "seconds": round(time.perf_counter() - started, 1)})
+
+    for text in filter(None, args.sizes.split(",")):
         width, height = (int(v) for v in text.lower().split("x"))
         started = time.perf_counter()
         train = pooled_instances(args.data, train_groups, (width, height), args.per_group)
         x_val, y_val, area = pooled_instances(args.data, val_groups, (width, height), args.per_group)
-        train_accuracy, correct = linear_probe(train[:2], (x_val, y_val))
-        buckets = {}
-        for low, high in AREA_BUCKETS:
-            chosen = (area >= low) & (area < (high or float("inf")))
-            label = f"{low}-{high}" if high else f">={low}"
-            buckets[label] = {"instances": int(chosen.sum()),
-                              "accuracy": float(correct[chosen].mean()) if chosen.any() else None}
-        results.append({"input": f"{width}x{height}", "train_groups": train_groups, "val_group": val_groups[0],
-                        "train_instances": len(train[1]), "val_instances": len(y_val),
-                        "train_accuracy": train_accuracy, "val_accuracy": float(correct.mean()),
-                        "val_by_area": buckets, "seconds": round(time.perf_counter() - started, 1)})
+        record(f"{width}x{height}", train[:2], (x_val, y_val), area, started)
+    for text in filter(None, args.crop_sides.split(",")):
+        side, started = int(text), time.perf_counter()
+        train, y_train, _ = pooled_crops(args.data, train_groups, side, args.per_group)
+        val, y_val, area = pooled_crops(args.data, val_groups, side, args.per_group)
+        for kind in ("masked", "mean32"):
+            record(f"crop {side}x{side}, {kind}", (train[kind], y_train), (val[kind], y_val), area, started)
 
-    table = Table(title=f"Linear probe on mask-pooled frozen features (train groups {train_groups}, "
+    table = Table(title=f"Linear probe on frozen features (train groups {train_groups}, "
                         f"val group {val_groups[0]})")
     for column in ("backbone input", "train inst.", "train acc.", "val inst.", "val acc.",
                    *(f"val, area {b}" for b in results[0]["val_by_area"]), "s"):

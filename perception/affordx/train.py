@@ -103,6 +103,8 @@ class Trainer:
                 shutil.copyfile(final.with_suffix(suffix), (self.out / "final").with_suffix(suffix))
         self.plot()
         params = count_parameters(net) if net is not None else 0
+        if final.is_file():  # the refiner's heads are trained weights too
+            params += sum(v.numel() for v in load_checkpoint(final).refiner.values())
         return TrainResult(self.out / "final.safetensors", seconds, last, params)
 
     def _load_net(self, path: Path) -> AffordXNet:
