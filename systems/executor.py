@@ -725,6 +725,12 @@ class Executor:
 
     # ------------------------------------------------------------------ one object
     def _fetch(self, task: str, choice: Candidate, outcome: ObjectOutcome) -> None:
+        if not choice.name:
+            # A learned backend's mask on furniture, a wall or the floor: nothing there to
+            # lift (the renderer's truth, which scores every outcome; a robot would learn it
+            # when its fingers closed on nothing). The attempt fails; the next best goes on.
+            raise SubTaskFailure("not_an_object", "the chosen detection lies on no object "
+                                 "(furniture or background)")
         target_xyz = choice.centroid
         # (ii) viewpoint
         with self._phase("viewpoint"):

@@ -513,6 +513,23 @@ def test_an_object_gone_from_the_fingers_ends_the_attempt_as_dropped():
                                     "their command 0.0000 m)")
 
 
+def test_a_detection_on_no_object_ends_the_attempt_before_any_motion():
+    """A learned backend's mask on a table top or a wall names no object (build_workspace
+    seed 0 with Afford-X picked one and crashed on the pick): ``not_an_object``, nothing moved."""
+    from types import SimpleNamespace
+
+    from systems.executor import Executor, SubTaskFailure
+
+    moved = []
+    stand_in = SimpleNamespace(_drive_to_viewpoint=lambda xyz: moved.append(xyz))
+    choice = SimpleNamespace(name="", category="", centroid=np.zeros(3))
+    with pytest.raises(SubTaskFailure) as failure:
+        Executor._fetch(stand_in, "type with something", choice, None)
+    assert failure.value.kind == "not_an_object" and not moved
+    assert str(failure.value) == ("not_an_object: the chosen detection lies on no object "
+                                  "(furniture or background)")
+
+
 def test_a_thin_pen_squeezed_gently_still_counts_as_held():
     """Seed 13: a pen planned 11.1 mm wide, squeezed 3 mm a finger (command 5.1 mm), kept the
     fingers at 8.0 mm, 2.9 mm off their command: held, though within the 3 mm that tells
