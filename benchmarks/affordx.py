@@ -83,9 +83,8 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
     net = model.net
-    trainable = sum(p.numel() for p in net.parameters() if p.requires_grad)
-    if model.refiner is not None:  # the second stage's heads are trained too
-        trainable += sum(p.numel() for p in model.refiner.parameters())
+    refiner = sum(p.numel() for p in model.refiner.parameters()) if model.refiner is not None else 0
+    trainable = sum(p.numel() for p in net.parameters() if p.requires_grad) + refiner
     frozen = {"backbone": sum(p.numel() for p in model.backbone.parameters()),
               "text": sum(p.numel() for p in model.text._model.parameters())}
     if not model.config.backbone_frozen:
@@ -101,7 +100,7 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
         "cpu_ms_median": 1000 * sorted(cpu)[len(cpu) // 2],
         "detections": kept, "load_s": load_s,
         "trainable_params": trainable,
-        "total_params": sum(p.numel() for p in net.parameters()) + frozen["backbone"] + frozen["text"],
+        "total_params": sum(p.numel() for p in net.parameters()) + refiner + frozen["backbone"] + frozen["text"],
         "frozen_params": frozen,
         "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2,
         "threads": torch.get_num_threads(),

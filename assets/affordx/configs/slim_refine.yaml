@@ -7,6 +7,6 @@
 size: slim
 seed: 0
 train_groups: 0
-refine: {images: 2000, batch_size: 256, crop: {side: 96, context: 2.0, proposals: 16}}
+refine: {images: 3000, batch_size: 256, crop: {side: 128, context: 2.0, proposals: 16}}
 stages:
   - {name: refine, steps: 2000, lr: 1.0e-3, init_checkpoint: assets/affordx/slim.safetensors}
