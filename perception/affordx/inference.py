@@ -208,7 +208,8 @@ class AffordX:
         """Detections for each (image, task) pair, ranked, above a small score floor.
 
         ``prompts`` replaces the tasks' pronoun prompts (a teacher's noun prompts, to see how
-        well the network grounds a named category); the memory bank is then not used.
+        well the network grounds a named category); the memory bank is then not used. The
+        refiner always reads the task itself (it was trained on tasks, not on nouns).
         """
         if len(images) != len(tasks) or (prompts is not None and len(prompts) != len(tasks)):
             raise ValueError(f"predict_batch got {len(images)} images, {len(tasks)} tasks"
