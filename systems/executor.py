@@ -1053,6 +1053,11 @@ class Executor:
                            float(high[:, 1].min()) - LINK_RADIUS,
                            float(high[:, 1].max()) + LINK_RADIUS)
         floor = lowest - HIGH_GRID_MARGIN
+
+        def planner_with(obstacles: list) -> CarryPlanner:
+            return CarryPlanner(self.grid, base, occupancy_from_geometry(
+                self.known + obstacles, self.scenario.room, min_height=floor), raised)
+
         # Where the raised footprint stands now stays free of what was seen (the lift got it
         # there): first with the planner's margin and a cell round it, wider where the search's
         # heading bins, turning its 0.7 m a little off, still find the start blocked; at
@@ -1060,14 +1065,12 @@ class Executor:
         for clear in CARRY_SEEN_CLEAR:
             here = raised.as_box(pose, height=10.0, margin=NavigationConfig().margin + clear)
             tall = seen_above(seen, floor, here, known=self.known)
-            planner = CarryPlanner(self.grid, base, occupancy_from_geometry(
-                self.known + tall, self.scenario.room, min_height=floor), raised)
+            planner = planner_with(tall)
             if not tall or (planner.pose_free(pose) and planner.state_free(pose)):
                 break
         else:
             tall = []
-            planner = CarryPlanner(self.grid, base, occupancy_from_geometry(
-                self.known, self.scenario.room, min_height=floor), raised)
+            planner = planner_with(tall)
         self._event("carry_footprint", base=[round(v, 2) for v in (base.x_min, base.x_max,
                                                                    base.y_min, base.y_max)],
                     raised=[round(v, 2) for v in (raised.x_min, raised.x_max, raised.y_min,

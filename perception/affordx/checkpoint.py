@@ -140,11 +140,9 @@ def load_refiner(checkpoint: Checkpoint, source: str | Path):
         raise CheckpointError(f"{source}: refiner.config has fields this code does not know: "
                               f"{sorted(set(raw) - known)}")
     refiner = CropRefiner(RefinerConfig(**raw))
-    expected = refiner.state_dict()
-    wrong = sorted(set(expected) ^ set(checkpoint.refiner))
-    wrong += [k for k in expected if k in checkpoint.refiner
-              and tuple(expected[k].shape) != tuple(checkpoint.refiner[k].shape)]
-    if wrong:
-        raise CheckpointError(f"{source}: refiner weights do not fit refiner.config (e.g. {wrong[:2]})")
-    refiner.load_state_dict({k: v.float() for k, v in checkpoint.refiner.items()}, strict=True)
+    try:
+        refiner.load_state_dict({k: v.float() for k, v in checkpoint.refiner.items()}, strict=True)
+    except RuntimeError as error:  # missing, unexpected or misshapen tensors
+        detail = " ".join(line.strip() for line in str(error).splitlines()[1:3])
+        raise CheckpointError(f"{source}: refiner weights do not fit refiner.config ({detail})") from None
     return refiner

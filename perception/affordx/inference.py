@@ -216,7 +216,14 @@ class AffordX:
                              + ("" if prompts is None else f" and {len(prompts)} prompts"))
         if not images:
             return []
-        sizes = [img.shape[:2] for img in images]
+        out = self.network_outputs(images, tasks, prompts)
+        if self.decode == "refined":
+            return [self._refined_detections(out, i, images[i], tasks[i]) for i in range(len(images))]
+        return [self._detections(out, i, img.shape[:2]) for i, img in enumerate(images)]
+
+    def network_outputs(self, images: list[np.ndarray], tasks: list[str],
+                        prompts: list[Prompt] | None = None) -> dict:
+        """The network's raw outputs for a batch (the encoders, the bank's selector, the net)."""
         batch = np.stack([self._prepare(img) for img in images])
         features = image_features(self.backbone, batch, self.device)
         text = self.text.batch(prompts if prompts is not None else
@@ -227,10 +234,13 @@ class AffordX:
             return self.bank.select([b or "" for b in banks], feature)
 
         with torch.inference_mode():
-            out = self.net(features, **text, select=select if any(banks) else None)
-        if self.decode == "refined":
-            return [self._refined_detections(out, i, images[i], tasks[i]) for i in range(len(images))]
-        return [self._detections(out, i, sizes[i]) for i in range(len(images))]
+            return self.net(features, **text, select=select if any(banks) else None)
+
+    def proposals(self, rgb: np.ndarray, task: str, limit: int) -> torch.Tensor:
+        """[K, 4] xyxy pixel boxes: the ``limit`` best dense proposals by objectness, after
+        NMS (what the refiner re-sees, and what its training crops)."""
+        boxes, _, _ = dense_proposals(self.network_outputs([rgb], [task]), 0, rgb.shape[:2], limit)
+        return boxes
 
     def task_embedding(self, task: str) -> torch.Tensor:
         """The refiner's text input: the MiniLM sentence embedding of the pronoun prompt."""

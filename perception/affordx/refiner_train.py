@@ -125,9 +125,18 @@ class AffordanceTable:
             sentence_embeddings([pronoun_prompt(t).text for t in self.tasks]))
         self.serving = [torch.nonzero(self.table[c] > 0).flatten() for c in range(len(self.categories))]
 
+    def category_ids(self, crops: CropSet) -> torch.Tensor:
+        """[N] row of each crop's category in the table; -1 for a crop on nothing."""
+        return torch.tensor([self.index.get(c, -1) if c is not None else -1 for c in crops.categories])
+
 
 def refiner_losses(refiner: CropRefiner, crops: CropSet, rows: torch.Tensor, table: AffordanceTable,
-                   config: RefineConfig, rng: np.random.Generator) -> tuple[torch.Tensor, dict]:
+                   config: RefineConfig, rng: np.random.Generator,
+                   category_ids: torch.Tensor | None = None) -> tuple[torch.Tensor, dict]:
+    """The loss terms on crops ``rows``; ``category_ids`` (``table.category_ids(crops)``) is
+    worked out here when not given, once per training when it is."""
+    if category_ids is None:
+        category_ids = table.category_ids(crops)
     features = {s: f[rows] for s, f in crops.features.items()}
     out = refiner.encode(features)
     on = crops.on_object[rows]
@@ -146,8 +155,7 @@ def refiner_losses(refiner: CropRefiner, crops: CropSet, rows: torch.Tensor, tab
     # each crop asked about tasks_per_crop tasks: half served by its category (when it has one)
     k = config.tasks_per_crop
     task_ids = torch.from_numpy(rng.integers(len(table.tasks), size=(len(rows), k)))
-    category_ids = torch.tensor([table.index.get(crops.categories[int(r)], -1) if bool(crops.on_object[r])
-                                 else -1 for r in rows])
+    category_ids = category_ids[rows]
     for i, c in enumerate(category_ids.tolist()):
         if c >= 0 and len(table.serving[c]):
             choices = table.serving[c]
@@ -171,13 +179,14 @@ def train_refiner(crops: CropSet, table: AffordanceTable, config: RefineConfig, 
     optimiser = torch.optim.AdamW(refiner.parameters(), lr=lr, weight_decay=weight_decay)
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, lr, total_steps=steps, pct_start=0.05)
     rng = np.random.default_rng(seed)
+    category_ids = table.category_ids(crops)
     history: list[dict] = []
     handle = log_file.open("w", encoding="utf-8") if log_file else None
     started = time.time()
     try:
         for step in tqdm(range(1, steps + 1), desc="refine", disable=not progress):
             rows = torch.from_numpy(rng.integers(len(crops), size=config.batch_size))
-            total, terms = refiner_losses(refiner, crops, rows, table, config, rng)
+            total, terms = refiner_losses(refiner, crops, rows, table, config, rng, category_ids)
             optimiser.zero_grad()
             total.backward()
             optimiser.step()
@@ -194,21 +203,3 @@ def train_refiner(crops: CropSet, table: AffordanceTable, config: RefineConfig, 
     return refiner.eval(), last
 
 
-def objectness_proposals(net, backbone, text, bank_task, bank, limit: int, input_size: tuple[int, int],
-                         device: torch.device):
-    """A ``proposer`` for ``build_crop_set``: the network's dense boxes ranked by objectness."""
-    from perception.affordx.inference import dense_proposals, image_features
-    from perception.affordx.text import pronoun_prompt
-
-    def propose(rgb: np.ndarray, task: str) -> torch.Tensor:
-        small = np.array(Image.fromarray(rgb).resize(input_size, Image.BILINEAR))
-        features = image_features(backbone, small[None], device)
-        prompt = text.batch([pronoun_prompt(task)], device)
-        chosen = bank_task(task)
-        with torch.inference_mode():
-            out = net(features, **prompt,
-                      select=(lambda f: bank.select([chosen], f)) if chosen else None)
-        boxes, _, _ = dense_proposals(out, 0, rgb.shape[:2], limit)
-        return boxes
-
-    return propose

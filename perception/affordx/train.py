@@ -185,8 +185,7 @@ class Trainer:
         """The second stage: crops around a finished network's proposals, then the refiner's
         heads on their cached features. Not resumable mid-way (a rerun starts it again)."""
         from perception.affordx.inference import AffordX
-        from perception.affordx.refiner_train import (AffordanceTable, build_crop_set,
-                                                      objectness_proposals, train_refiner)
+        from perception.affordx.refiner_train import AffordanceTable, build_crop_set, train_refiner
         from perception.datasets.simaff import RecordStore
 
         source = Path(stage.init_checkpoint) if stage.init_checkpoint else \
@@ -200,10 +199,9 @@ class Trainer:
         records = records[: refine.images]
         if not records:
             raise ValueError(f"{self.data}: no finished train scene groups to crop for the refine stage")
-        propose = objectness_proposals(model.net, model.backbone, model.text, model.bank_task, model.bank,
-                                       refine.crop.proposals,
-                                       (self.model_config.input_width, self.model_config.input_height),
-                                       self.device)
+        def propose(rgb: np.ndarray, task: str) -> torch.Tensor:
+            return model.proposals(rgb, task, refine.crop.proposals)
+
         crops = build_crop_set(records, self.data / "images", propose, model.backbone, refine,
                                self.config.seed, self.progress)
         self.log(f"refine: {len(crops)} crops of {len(records)} images "
