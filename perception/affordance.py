@@ -64,3 +64,23 @@ class AffordanceBackend(Protocol):
 def above_threshold(detections: list[Detection], threshold: float) -> list[Detection]:
     """The detections a decision may use, still ranked."""
     return [d for d in detections if d.score >= threshold]
+
+
+# A detection with more than this share of its mask on the robot's own body is the robot.
+SELF_FILTER_SHARE = 0.5
+
+
+def off_the_robot(detections: list[Detection], robot_mask: np.ndarray,
+                  max_share: float = SELF_FILTER_SHARE) -> list[Detection]:
+    """The detections not on the robot itself, still ranked.
+
+    A learned model sees the robot's own arm in the head camera's frames and may call it an
+    object. ``robot_mask`` marks the pixels of the robot's own bodies (a real robot renders
+    its model at the measured joint state for this, as MoveIt's self-filter does; in the
+    simulation it is the label image's robot labels), so no backend can pick itself.
+    """
+    if detections and robot_mask.shape != detections[0].mask.shape:
+        raise ValueError(f"off_the_robot: robot mask {robot_mask.shape} does not match the "
+                         f"detections' masks {detections[0].mask.shape}")
+    return [d for d in detections
+            if (d.mask & robot_mask).sum() <= max_share * max(1, d.area)]

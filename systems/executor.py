@@ -37,7 +37,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from perception.affordance import AffordanceBackend, Detection, above_threshold
+from perception.affordance import AffordanceBackend, Detection, above_threshold, off_the_robot
 from perception.knowledge import Task, UnknownTaskError, load_knowledge_base
 from perception.pointcloud import depth_to_cloud
 from planning.arm_motion import ArmSegment
@@ -424,14 +424,18 @@ class Executor:
 
     def _perceive(self, task: str, exclude: set[str], choosing: bool = True
                   ) -> tuple[CameraFrame, list[Candidate]]:
-        """The head frame's candidates for ``task``; when ``choosing`` an object (not
-        re-perceiving a chosen one), each marked with the later sub-tasks it serves too."""
+        """The head frame's candidates for ``task``, off the robot's own body; when
+        ``choosing`` an object, above the threshold and each marked with the later sub-tasks
+        it serves too; when re-perceiving a chosen one, above ``refind_threshold``."""
         frame = self._render("head")
         rgb = frame.color[..., :3]
         if callable(getattr(self.backend, "set_labels", None)):
             self.backend.set_labels(frame.label)
-        detections = self.backend.predict(rgb, task)
-        kept = above_threshold(detections, self.threshold)
+        robot = np.isin(frame.label, self._robot_labels)
+        seen = self.backend.predict(rgb, task)
+        detections = off_the_robot(seen, robot)
+        kept = above_threshold(detections, self.threshold if choosing else
+                               min(self.threshold, self.config.refind_threshold))
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
         intrinsics = camera_intrinsics(self.station.camera_configs["head"])
         candidates = []
@@ -446,7 +450,8 @@ class Executor:
                 continue
             candidates.append(Candidate(detection, centroid, points, name, category))
         for later in self._later if candidates and choosing else ():
-            for found in above_threshold(self.backend.predict(rgb, later), self.threshold):
+            for found in above_threshold(off_the_robot(self.backend.predict(rgb, later), robot),
+                                         self.threshold):
                 name, _ = self._identify(frame.label, found.mask)
                 for candidate in candidates:
                     if name and candidate.name == name:
@@ -461,6 +466,8 @@ class Executor:
                                  **({"needed_later": list(c.needed_later)}
                                     if c.needed_later else {})}
                                 for c in candidates],
+                    **({"on_the_robot": len(seen) - len(detections)}
+                       if len(seen) > len(detections) else {}),
                     **({"overlay": overlay} if overlay else {}))
         return frame, candidates
 

@@ -337,6 +337,10 @@ class ExecutorConfig:
     # surfaces from the map, nearest first, and look at each from the viewing distance
     # (an object far across the room spans too few pixels to be seen); 0: off.
     search_surfaces: int = 4
+    # Score a chosen object needs when it is seen again from the viewpoint and before each
+    # grasp (tracking, not choosing: the choice was made at the perception threshold). A
+    # learned model scores one object differently from another view; at most the threshold.
+    refind_threshold: float = 0.5
     # Grasp success: the object lifted at least this much above where it stood, held so long.
     lift_check: float = 0.10
     hold_seconds: float = 2.0
@@ -613,6 +617,8 @@ def _validate_executor(scenario: Scenario, source: str) -> None:
         value = getattr(ex, name)
         _require(math.isfinite(value) and value > 0, source, f"executor.{name}",
                  "must be a positive number")
+    _require(0.0 < ex.refind_threshold <= 1.0, source, "executor.refind_threshold",
+             "must be within 0 .. 1")
     planning = scenario.planning
     _require(0.3 <= planning.standoff_distance <= 3.0, source, "planning.standoff_distance",
              "must be 0.3 to 3 m")

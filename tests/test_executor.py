@@ -307,6 +307,8 @@ def test_objects_a_later_sub_task_needs_come_last_or_not_at_all():
     ("{executor: {grasp_mode: glue}}", "executor.grasp_mode"),
     ("{executor: {max_objects: 0}}", "executor.max_objects"),
     ("{executor: {max_standoffs: -1}}", "executor.max_standoffs"),
+    ("{executor: {refind_threshold: 0}}", "executor.refind_threshold"),
+    ("{executor: {refind_threshold: 1.5}}", "executor.refind_threshold"),
     ("{executor: {search_surfaces: 17}}", "executor.search_surfaces"),
     ("{executor: {hold_seconds: -1}}", "executor.hold_seconds"),
     ("{executor: {snapshot_camera: nope}}", "executor.snapshot_camera"),

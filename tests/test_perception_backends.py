@@ -12,7 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource
 from pydrake.systems.sensors import ImageRgba8U
 
-from perception.affordance import DEFAULT_SCORE_THRESHOLD, above_threshold
+from perception.affordance import DEFAULT_SCORE_THRESHOLD, Detection, above_threshold, off_the_robot
 from perception.knowledge import EXPECTED_CATEGORIES, UnknownTaskError, load_knowledge_base
 from perception.noun_baseline import (
     OFFSET,
@@ -91,6 +91,24 @@ def test_oracle_min_pixels_is_configurable_and_ties_order_by_area(kb) -> None:
     # Categories are kept from the first call when only the image is given.
     oracle.set_labels(_label_image({2: (slice(0, 10), slice(0, 10))}))
     assert [d.label_id for d in oracle.predict(RGB, NOTES)] == [2]
+
+
+def test_the_self_filter_drops_detections_mostly_on_the_robot_and_keeps_the_rank() -> None:
+    robot = np.zeros((20, 30), dtype=bool)
+    robot[10:, 15:] = True  # the arm in the lower right corner
+
+    def detection(rows: slice, cols: slice, score: float) -> Detection:
+        mask = np.zeros_like(robot)
+        mask[rows, cols] = True
+        return Detection((cols.start, rows.start, cols.stop, rows.stop), mask, score)
+
+    arm = detection(slice(12, 18), slice(18, 28), 0.9)  # all on the robot
+    cup = detection(slice(2, 8), slice(2, 8), 0.8)  # nowhere near it
+    held = detection(slice(6, 14), slice(10, 20), 0.75)  # a quarter on it: an object in the hand
+    assert off_the_robot([arm, cup, held], robot) == [cup, held]
+    assert off_the_robot([], robot) == []
+    with pytest.raises(ValueError, match="does not match"):
+        off_the_robot([cup], robot[:10])
 
 
 def test_oracle_scores_are_distinct_and_pass_the_threshold_for_every_rank() -> None:
