@@ -14,6 +14,7 @@ from afx.console import fail
 from evaluation.dataset_plots import plot_dataset_stats, write_task_overlays
 from systems import ScenarioError
 from systems.dataset_generation import generate_dataset, load_dataset_config
+from systems.room_views import generate_room_views, load_room_view_config
 
 app = typer.Typer(help="Generate and inspect the simulated affordance dataset (SimAff, COCO format).",
                   no_args_is_help=True)
@@ -55,6 +56,31 @@ def generate(
         except ScenarioError as error:
             fail(str(error))
     console.print(f"{loaded.num_images} images, {len(files)} annotation files in {out}")
+
+
+@app.command("room-views")
+def room_views(
+    config: Path = typer.Option(..., "--config", "-c", help="Room-view config YAML (assets/datasets/room_views.yaml)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Dataset directory (created; an existing one resumes)."),
+    overrides: str = typer.Option("{}", "--set", help="YAML merged over the config, e.g. '{scenes: 10}'."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Render the robot's head-camera views of the scenario rooms in SimAff's format; resumable."""
+    try:
+        loaded = load_room_view_config(config, overrides)
+    except ScenarioError as error:
+        fail(str(error))
+    kb = _knowledge_base(loaded.knowledge_base)
+    console = Console(stderr=True, quiet=quiet)
+    total = loaded.scenes * loaded.views_per_scene
+    columns = (TextColumn("rendering room views"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=console, disable=quiet) as progress:
+        task = progress.add_task("views", total=total)
+        try:
+            files = generate_room_views(out, loaded, kb, progress=lambda n: progress.advance(task, n))
+        except ScenarioError as error:
+            fail(str(error))
+    console.print(f"{loaded.scenes} scenes, {len(files)} annotation files in {out}")
 
 
 @app.command("stats")

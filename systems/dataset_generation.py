@@ -97,20 +97,28 @@ class DatasetConfig:
     user_object_share: float = 0.5
 
 
-def load_dataset_config(path: Path, overrides: str = "{}") -> DatasetConfig:
-    """Load a dataset config file; errors name the file and the field."""
+def load_config_file(schema, path: Path, overrides: str, what: str):
+    """A ``schema`` dataclass from a YAML file with ``--set`` overrides merged over it;
+    errors (ScenarioError) name the file, or --set, and the field."""
     source = str(path)
     if not Path(path).is_file():
-        raise ScenarioError(source, "", "no such dataset config file")
+        raise ScenarioError(source, "", f"no such {what} file")
     text = Path(path).read_text(encoding="utf-8")
     for label, data in ((source, text), ("--set", overrides)):
         try:
-            check(DatasetConfig, load_raw(data) or {})
+            check(schema, load_raw(data) or {})
         except SchemaMismatch as mismatch:
             raise ScenarioError(label, mismatch.path, mismatch.reason) from None
-    config = yaml_load_typed(schema=DatasetConfig, data=text, defaults=DatasetConfig())
+    config = yaml_load_typed(schema=schema, data=text, defaults=schema())
     if overrides.strip() not in ("", "{}"):
-        config = yaml_load_typed(schema=DatasetConfig, data=overrides, defaults=config)
+        config = yaml_load_typed(schema=schema, data=overrides, defaults=config)
+    return config
+
+
+def load_dataset_config(path: Path, overrides: str = "{}") -> DatasetConfig:
+    """Load a dataset config file; errors name the file and the field."""
+    source = str(path)
+    config = load_config_file(DatasetConfig, path, overrides, "dataset config")
     for entry in config.user_objects:  # relative to the config file, like a scenario's
         if entry.mesh and "://" not in entry.mesh:
             entry.mesh = str((Path(path).parent / Path(entry.mesh).expanduser()).resolve())
@@ -217,29 +225,42 @@ def _group_seed(seed: int, group: int) -> int:
     return int.from_bytes(digest[:4], "little")
 
 
-def write_metadata(root: Path, config: DatasetConfig, knowledge_base, splits: list[str]) -> None:
+def catalogue(knowledge_base) -> dict:
+    """dataset.json's categories (COCO ids, held-out flags) and tasks."""
     held_out = set(knowledge_base.held_out_categories)
+    return {
+        "categories": [{"id": i + 1, "name": c, "held_out": c in held_out}
+                       for i, c in enumerate(CATEGORIES)],
+        "tasks": [{"name": t.name, "categories": list(t.categories), "ranks": list(t.ranks),
+                   "split": t.split} for t in knowledge_base.tasks()],
+    }
+
+
+def write_dataset_json(root: Path, meta: dict, identity: tuple[str, ...], defaults) -> None:
+    """Write ``meta`` as dataset.json, refusing a directory whose dataset differs in one of
+    the ``identity`` keys (config fields added since it was made count as ``defaults``)."""
+    path = root / "dataset.json"
+    if path.is_file():
+        previous = json.loads(path.read_text())
+        previous["config"] = {**dc.asdict(defaults), **previous.get("config", {})}
+        for key in identity:
+            if previous.get(key) != meta[key]:
+                raise ScenarioError(str(path), key, "differs from the dataset already in this "
+                                    "directory; use a new --out to generate a different dataset")
+    path.write_text(json.dumps(meta, indent=1) + "\n")
+
+
+def write_metadata(root: Path, config: DatasetConfig, knowledge_base, splits: list[str]) -> None:
     meta = {
         "format_version": FORMAT_VERSION,
         "generator_version": GENERATOR_VERSION,
         "seed": config.seed,
         "config": dc.asdict(config),
-        "categories": [{"id": i + 1, "name": c, "held_out": c in held_out}
-                       for i, c in enumerate(CATEGORIES)],
-        "tasks": [{"name": t.name, "categories": list(t.categories), "ranks": list(t.ranks),
-                   "split": t.split} for t in knowledge_base.tasks()],
+        **catalogue(knowledge_base),
         "groups": splits,
     }
-    path = root / "dataset.json"
-    if path.is_file():
-        previous = json.loads(path.read_text())
-        # Config fields added since the dataset was made count as their defaults.
-        previous["config"] = {**dc.asdict(DatasetConfig()), **previous.get("config", {})}
-        for key in ("format_version", "generator_version", "seed", "config"):
-            if previous.get(key) != meta[key]:
-                raise ScenarioError(str(path), key, "differs from the dataset already in this "
-                                    "directory; use a new --out to generate a different dataset")
-    path.write_text(json.dumps(meta, indent=1) + "\n")
+    write_dataset_json(root, meta, ("format_version", "generator_version", "seed", "config"),
+                       DatasetConfig())
 
 
 def _render_until_visible(renderer: DatasetSceneRenderer, content: SplitContent,
