@@ -83,8 +83,10 @@ def test_resume_reproduces_an_uninterrupted_run(smoke: Path, tmp_path: Path) -> 
 
 def test_the_refine_stage_adds_a_crop_refiner_that_inference_uses(smoke: Path, tmp_path: Path) -> None:
     out = tmp_path / "run"
+    # extra_data: a second dataset's train images cropped too (here the same smoke set)
     overrides = (TINY + "refine: {images: 3, batch_size: 8, crop: {side: 64, proposals: 4, hidden: 32, "
-                 "mask_size: 8}}, stages: [{name: teacher, steps: 2}, "
+                 f"mask_size: 8}}, extra_data: '{smoke}', extra_images: 2}}, "
+                 "stages: [{name: teacher, steps: 2}, "
                  "{name: refine, steps: 3, lr: 1.0e-3, init_from: teacher}]}")
     args = ["train", "--config", str(SLIM), "--data", str(smoke), "--out", str(out), "--quiet",
             "--cache", str(tmp_path / "cache"), "--set", overrides]
@@ -94,7 +96,9 @@ def test_the_refine_stage_adds_a_crop_refiner_that_inference_uses(smoke: Path, t
     assert [r["step"] for r in rows] == [1, 2, 3] and all(np.isfinite(r["total"]) for r in rows)
     meta = json.loads((out / "final.json").read_text())
     assert meta["stage"] == "refine" and meta["refiner"]["config"]["side"] == 64
-    assert meta["refiner"]["training"]["images"] == 3 and meta["refiner"]["training"]["crops"] > 3
+    training = meta["refiner"]["training"]
+    assert training["images"] == 3 and training["extra_images"] == 2 and training["crops"] > 5
+    assert training["extra_data"] == str(smoke)
     teacher = load_file(str(out / "teacher" / "final.safetensors"))
     refined = load_file(str(out / "final.safetensors"))
     assert {k for k in refined if not k.startswith("refiner.")} == set(teacher)  # the network as it was
@@ -120,5 +124,7 @@ def test_bad_config_fields_exit_2_with_one_line(tmp_path: Path, smoke: Path) -> 
         load_train_config(SLIM, "{stages: [{name: refine, steps: 3}]}")
     with pytest.raises(ConfigError, match=r"stages\[0\].init_checkpoint: only the refine stage"):
         load_train_config(SLIM, "{stages: [{name: teacher, steps: 3, init_checkpoint: x.safetensors}]}")
+    with pytest.raises(ConfigError, match=r"refine.extra_data: .* is not a dataset directory"):
+        load_train_config(SLIM, f"{{refine: {{extra_data: '{tmp_path}'}}}}")
     with pytest.raises(ConfigError, match=r"refine.crop.sides: unknown field"):
         load_train_config(SLIM, "{refine: {crop: {sides: 3}}}")

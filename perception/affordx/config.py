@@ -113,6 +113,10 @@ class RefineConfig:
 
     crop: RefinerConfig = field(default_factory=RefinerConfig)
     images: int = 2000  # train images whose crops are cached (the first N of the train split)
+    # A second SimAff-format dataset, e.g. the robot's own head-camera views of the rooms
+    # (``afx dataset room-views``), whose train images are cropped too; "" for none.
+    extra_data: str = ""
+    extra_images: int = 0  # the first N of extra_data's train images (0: all of them)
     on_object_iou: float = 0.25  # a crop is on the object it overlaps this much (else on nothing)
     jitter: float = 0.25  # shift and log-scale noise of the jittered annotated boxes
     batch_size: int = 256  # crops per step
@@ -238,6 +242,12 @@ def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
         names.append(stage.name)
     if len(set(names)) != len(names):
         raise ConfigError(f"{source}: stages: each stage may appear once")
+    extra = config.refine.extra_data
+    if extra and "refine" in names and not (Path(extra).expanduser() / "dataset.json").is_file():
+        raise ConfigError(f"{source}: refine.extra_data: {extra} is not a dataset directory "
+                          "(no dataset.json; make one with afx dataset room-views)")
+    if config.refine.extra_images < 0:
+        raise ConfigError(f"{source}: refine.extra_images: must be >= 0 (0: all)")
     if config.positives not in ("rank1", "present"):
         raise ConfigError(f"{source}: positives: expected 'rank1' or 'present', got {config.positives!r}")
     if config.distill.mode not in ("cluster", "direct"):

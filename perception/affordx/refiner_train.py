@@ -105,6 +105,13 @@ def build_crop_set(records, image_root: Path, proposer: Callable[[np.ndarray, st
                    torch.cat(target_boxes), torch.cat(target_masks), categories)
 
 
+def concat_crop_sets(sets: list[CropSet]) -> CropSet:
+    """One crop set holding the rows of ``sets`` in order (crops of several datasets)."""
+    return CropSet({s: torch.cat([c.features[s] for c in sets]) for s in sets[0].features},
+                   torch.cat([c.on_object for c in sets]), torch.cat([c.boxes for c in sets]),
+                   torch.cat([c.masks for c in sets]), [k for c in sets for k in c.categories])
+
+
 class AffordanceTable:
     """Targets 1 / rank of every (category, seen task) pair, and the tasks' text embeddings."""
 

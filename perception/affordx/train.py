@@ -185,7 +185,8 @@ class Trainer:
         """The second stage: crops around a finished network's proposals, then the refiner's
         heads on their cached features. Not resumable mid-way (a rerun starts it again)."""
         from perception.affordx.inference import AffordX
-        from perception.affordx.refiner_train import AffordanceTable, build_crop_set, train_refiner
+        from perception.affordx.refiner_train import (AffordanceTable, build_crop_set, concat_crop_sets,
+                                                     train_refiner)
         from perception.datasets.simaff import RecordStore
 
         source = Path(stage.init_checkpoint) if stage.init_checkpoint else \
@@ -199,13 +200,26 @@ class Trainer:
         records = records[: refine.images]
         if not records:
             raise ValueError(f"{self.data}: no finished train scene groups to crop for the refine stage")
+        sources = [(self.data, records)]
+        if refine.extra_data:
+            extra = Path(refine.extra_data).expanduser()
+            extra_records = [r for r in RecordStore(extra).records() if r.split == "train"]
+            extra_records = extra_records[: refine.extra_images or None]
+            if not extra_records:
+                raise ValueError(f"refine.extra_data: {extra} has no finished train images")
+            sources.append((extra, extra_records))
+
         def propose(rgb: np.ndarray, task: str) -> torch.Tensor:
             return model.proposals(rgb, task, refine.crop.proposals)
 
-        crops = build_crop_set(records, self.data / "images", propose, model.backbone, refine,
-                               self.config.seed, self.progress)
-        self.log(f"refine: {len(crops)} crops of {len(records)} images "
-                 f"({float(crops.on_object.float().mean()):.0%} on an object), {time.time() - started:.0f} s")
+        crop_sets = []
+        for root, chosen in sources:
+            crop_sets.append(build_crop_set(chosen, root / "images", propose, model.backbone, refine,
+                                            self.config.seed, self.progress))
+            self.log(f"refine: {len(crop_sets[-1])} crops of {len(chosen)} images of {root} "
+                     f"({float(crop_sets[-1].on_object.float().mean()):.0%} on an object), "
+                     f"{time.time() - started:.0f} s")
+        crops = concat_crop_sets(crop_sets)
         table = AffordanceTable(self.kb, model.text.sentence_embeddings)
         refiner, last = train_refiner(crops, table, refine, stage.steps, stage.lr, self.config.seed,
                                       self.config.weight_decay, directory / "log.jsonl", self.progress)
@@ -214,6 +228,8 @@ class Trainer:
         checkpoint.meta["refiner"] = {
             "config": dataclasses.asdict(refine.crop),
             "training": {"source": str(source), "images": len(records), "crops": len(crops),
+                         **({"extra_data": refine.extra_data, "extra_dataset_seed": _dataset_seed(Path(refine.extra_data)),
+                             "extra_images": len(sources[1][1])} if refine.extra_data else {}),
                          "steps": stage.steps, "lr": stage.lr, "seconds": round(time.time() - started, 1),
                          "last_losses": {k: round(v, 4) for k, v in last.items()},
                          "settings": dataclasses.asdict(refine), "data": str(self.data),
