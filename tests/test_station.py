@@ -85,6 +85,18 @@ def test_robot_tracks_commanded_base_and_arm_pose() -> None:
     np.testing.assert_allclose(q[7:], [0.02, 0.02], atol=0.002)
 
 
+def test_the_base_turns_on_past_five_full_turns() -> None:
+    # The executor's yaw is not wrapped: looking round eight times at 45 degrees adds a full
+    # turn each time, and a +-10 pi joint limit once stopped a long episode from turning.
+    text = ("{simulation_duration: 3.0, objects: [], cameras: {}, robot: {base_yaw_deg: 1780, "
+            "motion: [{time: 2.0, base: [-0.6, -0.4, 1900.0]}]}}")
+    scenario, station = _build(SMOKE, text)
+    simulator = Simulator(station.diagram)
+    simulator.AdvanceTo(3.0)
+    base = _positions(station, simulator, station.robot.base)
+    np.testing.assert_allclose(base[2], math.radians(1900.0), atol=ANGLE_TOLERANCE_RAD)
+
+
 def test_gripper_closes_on_a_box_and_holds_it_while_lifting() -> None:
     """Fixed-base arm on a table; a box in front of it is grasped from above and lifted."""
     base = (

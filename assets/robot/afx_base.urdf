@@ -56,11 +56,13 @@
       <geometry><box size="0.08 0.08 1.0"/></geometry>
     </collision>
   </link>
-  <joint name="base_yaw" type="revolute">
+  <!-- continuous: a base turns as often as it likes; the executor's yaw is not wrapped, and
+       five full looks round (8 x 45 degrees each) used to reach a +-10 pi limit -->
+  <joint name="base_yaw" type="continuous">
     <parent link="base_y_link"/>
     <child link="base_link"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-31.4159" upper="31.4159" velocity="1.0" effort="200"/>
+    <limit velocity="1.0" effort="200"/>
   </joint>
   <link name="head_link">
     <inertial>
