@@ -185,6 +185,8 @@ class Executor:
         self.progress = progress
         self.threshold = float(getattr(backend, "score_threshold",
                                        getattr(scenario.perception, "score_threshold", 0.7)))
+        self.decision_range = float(getattr(backend, "decision_range", 0.0) or 0.0)
+        self._hints: list[np.ndarray] = []  # beyond the decision range since the last choice
         self.kb = load_knowledge_base()
         self.known = furniture_boxes(station.layout) + room_boxes(scenario.room)
         self.grid = occupancy_from_geometry(self.known, scenario.room)
@@ -449,6 +451,12 @@ class Executor:
             if name in exclude or self._already_placed(centroid):
                 continue
             candidates.append(Candidate(detection, centroid, points, name, category))
+        beyond = []
+        if choosing and self.decision_range > 0:
+            distance = [float(np.linalg.norm(c.centroid - X_WC[:3, 3])) for c in candidates]
+            beyond = [c for c, d in zip(candidates, distance) if d > self.decision_range]
+            candidates = [c for c, d in zip(candidates, distance) if d <= self.decision_range]
+            self._hints += [c.centroid for c in beyond]
         for later in self._later if candidates and choosing else ():
             for found in above_threshold(off_the_robot(self.backend.predict(rgb, later), robot),
                                          self.threshold):
@@ -468,6 +476,8 @@ class Executor:
                                 for c in candidates],
                     **({"on_the_robot": len(seen) - len(detections)}
                        if len(seen) > len(detections) else {}),
+                    **({"beyond_range": [[round(float(v), 3) for v in c.centroid] for c in beyond]}
+                       if beyond else {}),
                     **({"overlay": overlay} if overlay else {}))
         return frame, candidates
 
@@ -508,7 +518,9 @@ class Executor:
 
     def _find(self, task: str, exclude: set[str]) -> list[Candidate]:
         """Perceive; when nothing serves the task here, turn on the spot and look again, then
-        from where the robot started, then at the map's furniture surfaces.
+        from where the robot started, then at the map's furniture surfaces. Detections beyond
+        the backend's decision range are hints: the surfaces under them are searched first,
+        and with hints the robot does not go back to its start to look round again.
 
         Objects the backend also finds for a later sub-task are kept for it while another
         serves this one: with only those in view the robot looks on for another first, and
@@ -517,7 +529,7 @@ class Executor:
         found, fallback = self._look_around(task, exclude)
         if found:
             return found
-        if np.linalg.norm(self.base_pose()[:2] - self.home[:2]) > 0.5:
+        if not self._hints and np.linalg.norm(self.base_pose()[:2] - self.home[:2]) > 0.5:
             try:  # nothing near here: look around again from where the robot started
                 self._drive(self.home, why="back to the start to look around")
                 found, more = self._look_around(task, exclude)
@@ -570,9 +582,11 @@ class Executor:
         from where the robot turned. The candidates no later sub-task needs (best first)
         and, when there are none, those it does."""
         here = self.base_pose()[:2]
+        hints = list(self._hints)
         surfaces = sorted((surface for piece in self.station.layout.furniture
                            for surface in piece.surfaces),
-                          key=lambda s: float(np.linalg.norm(np.asarray(s.center[:2]) - here)))
+                          key=lambda s: (not any(over_surface(s, h) for h in hints),
+                                         float(np.linalg.norm(np.asarray(s.center[:2]) - here))))
         fallback: list[Candidate] = []
         for surface in surfaces[:self.config.search_surfaces]:
             length = 2.0 * surface.half_size[0]
@@ -660,6 +674,7 @@ class Executor:
             if self.now - started > self.config.max_subtask_sim_s:
                 item.failure = item.failure or "time: the sub-task's time budget ran out"
                 break
+            self._hints = []
             with self._phase("perceive"):
                 candidates = self._find(task, taken)
             if not candidates:
@@ -1144,6 +1159,17 @@ def _nearest(candidates: list[Candidate], xyz: np.ndarray, name: str) -> Candida
         if d <= MATCH_RADIUS and (best is None or d < best[0]):
             best = (d, c)
     return None if best is None else best[1]
+
+
+def over_surface(surface, xyz: np.ndarray, margin: float = 0.1, height: float = 0.4) -> bool:
+    """Whether a point lies over a furniture surface's rectangle (within ``margin`` of its
+    edges, at most ``height`` above it): where a far detection stands."""
+    c, s = math.cos(surface.yaw), math.sin(surface.yaw)
+    dx, dy = float(xyz[0]) - surface.center[0], float(xyz[1]) - surface.center[1]
+    local = (c * dx + s * dy, -s * dx + c * dy)
+    return (abs(local[0]) <= surface.half_size[0] + margin
+            and abs(local[1]) <= surface.half_size[1] + margin
+            and -0.05 <= float(xyz[2]) - surface.center[2] <= height)
 
 
 def _wrap(angle: float) -> float:

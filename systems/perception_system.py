@@ -48,6 +48,7 @@ class LearnedBackend:
     model: AffordanceBackend
     score_threshold: float
     name: str = "affordx"
+    decision_range: float = 0.0  # m from the camera within which the executor chooses (0: any)
 
     def predict(self, rgb: np.ndarray, task: str) -> list[Detection]:
         return self.model.predict(rgb, task)
@@ -67,7 +68,7 @@ def _affordx_backend(config: AffordXPerception, source: str) -> LearnedBackend:
         raise ScenarioError(source, "perception.checkpoint", f"{shipped}{error}") from None
     except ValueError as error:  # a head the checkpoint lacks (decode: refined without a refiner)
         raise ScenarioError(source, "perception.decode", str(error).removeprefix("decode: ")) from None
-    return LearnedBackend(model, config.score_threshold)
+    return LearnedBackend(model, config.score_threshold, decision_range=config.decision_range)
 
 
 def make_backend(config, label_categories: dict[int, str] | None = None, *,

@@ -188,6 +188,12 @@ class AffordXPerception:
     checkpoint: str = ""
     score_threshold: float = 0.7
     decode: str = "auto"
+    # Metres from the head camera within which a detection may be chosen (0: any distance).
+    # A farther one is a hint: the robot looks at the furniture under it from the viewing
+    # distance first and chooses there. The shipped model was trained on close-ups; on the
+    # head camera's recorded frames its top choices beyond 1.5 m were almost never right
+    # (docs/executor.md).
+    decision_range: float = 1.5
 
 
 @dc.dataclass
@@ -587,6 +593,9 @@ def validate_scenario(scenario: Scenario, source: str) -> None:
              "perception.score_threshold", "must be within 0 .. 1")
     _require(getattr(scenario.perception, "min_visible_pixels", 1) >= 1, source,
              "perception.min_visible_pixels", "must be >= 1")
+    reach = getattr(scenario.perception, "decision_range", 0.0)
+    _require(math.isfinite(reach) and reach >= 0.0, source, "perception.decision_range",
+             "must be >= 0 metres (0: any distance)")
     decode = getattr(scenario.perception, "decode", "auto")
     _require(decode in AFFORDX_DECODES, source, "perception.decode",
              f"unknown head {decode!r} (known: {', '.join(AFFORDX_DECODES)})")

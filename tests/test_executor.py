@@ -18,7 +18,9 @@ from planning.obstacles import ObstacleBox
 from systems import ScenarioError, load_scenario
 from systems.commands import RobotCommandSource, hold, ramp
 from systems.episode import run_episode
-from systems.executor import Candidate, _nearest, _spare_first, _tried_before, lifted_and_held
+from systems.executor import (Candidate, _nearest, _spare_first, _tried_before, lifted_and_held,
+                              over_surface)
+from systems.furniture import Surface
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
 from systems.manipulation import lever_arm, pad_overlap, rank_for_holding, without_held_object
@@ -302,12 +304,23 @@ def test_objects_a_later_sub_task_needs_come_last_or_not_at_all():
     assert _spare_first([]) == []
 
 
+def test_a_far_detection_marks_the_surface_it_stands_on() -> None:
+    # A table top turned 90 degrees: 1.2 m long along world y, 0.6 m deep along x.
+    table = Surface("table", 0, (0.9, -0.6, 0.75), math.pi / 2, (0.6, 0.3), math.inf)
+    assert over_surface(table, np.array([0.9, -0.1, 0.8]))  # near one end, on the top
+    assert over_surface(table, np.array([1.25, -0.6, 0.78]))  # just past the long edge
+    assert not over_surface(table, np.array([1.5, -0.6, 0.8]))  # beside it
+    assert not over_surface(table, np.array([0.9, -0.6, 0.2]))  # under it, on the floor
+    assert not over_surface(table, np.array([0.9, -0.6, 1.4]))  # far above it
+
+
 # ----------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize("text, field", [
     ("{executor: {grasp_mode: glue}}", "executor.grasp_mode"),
     ("{executor: {max_objects: 0}}", "executor.max_objects"),
     ("{executor: {max_standoffs: -1}}", "executor.max_standoffs"),
     ("{executor: {refind_threshold: 0}}", "executor.refind_threshold"),
+    ("{perception: !AffordXPerception {decision_range: -1}}", "perception.decision_range"),
     ("{executor: {refind_threshold: 1.5}}", "executor.refind_threshold"),
     ("{executor: {search_surfaces: 17}}", "executor.search_surfaces"),
     ("{executor: {hold_seconds: -1}}", "executor.hold_seconds"),
