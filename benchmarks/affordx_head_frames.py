@@ -1,0 +1,135 @@
+"""What would a learned backend choose on the executor's own head-camera frames?
+
+    .venv/bin/python benchmarks/affordx_head_frames.py RUNS [--checkpoint CKPT] [--every 5]
+        [--threshold 0.7] [--json OUT]
+
+``RUNS`` is a run directory or a sweep directory (every trial under ``trials/``). Runs record
+each head frame with its depth and label images (``frames/head_NNNN.npz``), the task asked at
+that frame (``perception`` events) and what every label is (``labels.json``). Every
+``--every``-th perceived frame goes through the model again, and its top detection at the
+threshold or above goes through the executor's self-filter (``off_the_robot``). That detection
+is judged by what the renderer's labels put under its mask: a serving object (the knowledge
+base's rank for the frame's task), another object, or furniture, wall or floor. The counts are
+binned by the camera's distance to the detection (median depth under its mask). Also counted:
+frames with no detection at the threshold although a serving object shows at least 100 px.
+
+This is the executor's decision problem with the driving taken out, so changes to the model
+can be compared on identical frames. The frames come from whatever runs you point it at; do
+not tune on the runs you report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+BANDS = ((0.0, 1.0), (1.0, 1.5), (1.5, 2.0), (2.0, float("inf")))
+OUTCOMES = ("serving object", "another object", "furniture, wall or floor")
+MIN_VISIBLE = 100  # px of a serving object that count as "it was in view"
+
+
+def _band(distance: float) -> str:
+    for low, high in BANDS:
+        if low <= distance < high:
+            return f"{low:.1f}-{high:.1f} m" if high != float("inf") else f"over {low:.1f} m"
+    return "unknown"
+
+
+def _trials(root: Path) -> list[Path]:
+    if (root / "events.jsonl").is_file():
+        return [root]
+    trials = sorted(p for p in (root / "trials").glob("*") if (p / "events.jsonl").is_file())
+    if not trials:
+        raise SystemExit(f"{root}: no run (events.jsonl) and no sweep trials/ under it")
+    return trials
+
+
+def judge(model, trials: list[Path], every: int, threshold: float, kb) -> dict:
+    import numpy as np
+
+    from perception.affordance import off_the_robot
+
+    bands: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
+    totals = collections.Counter()
+    for trial in trials:
+        labels = {int(k): v for k, v in json.loads((trial / "labels.json").read_text()).items()}
+        robot_ids = [k for k, v in labels.items() if v["kind"] == "robot"]
+        tasks = {}
+        for line in (trial / "events.jsonl").read_text().splitlines():
+            event = json.loads(line)
+            if event.get("event") == "perception":
+                tasks[event["frame"]] = event["task"]
+        frames = sorted(p for p in (trial / "frames").glob("head_*.npz")
+                        if int(p.stem.split("_")[1]) in tasks)
+        for path in frames[::every]:
+            task = tasks[int(path.stem.split("_")[1])]
+            data = np.load(path)
+            label = data["label"]
+            serving = [k for k, v in labels.items()
+                       if v["kind"] == "object" and kb.rank(task, v["category"])]
+            totals["frames"] += 1
+            in_view = any((label == k).sum() >= MIN_VISIBLE for k in serving)
+            totals["serving object in view"] += in_view
+            detections = [d for d in off_the_robot(model.predict(data["rgb"], task),
+                                                   np.isin(label, robot_ids))
+                          if d.score >= threshold and d.mask.any()]
+            if not detections:
+                totals["nothing at the threshold"] += 1
+                totals["nothing at the threshold, a serving object in view"] += in_view
+                continue
+            top = detections[0]
+            ids, counts = np.unique(label[top.mask], return_counts=True)
+            info = labels.get(int(ids[np.argmax(counts)]), {"kind": "room"})
+            if info["kind"] != "object":
+                outcome = OUTCOMES[2]
+            elif kb.rank(task, info["category"]):
+                outcome = OUTCOMES[0]
+            else:
+                outcome = OUTCOMES[1]
+            bands[_band(float(np.median(data["depth"][top.mask])))][outcome] += 1
+    return {"totals": dict(totals), "bands": {k: dict(v) for k, v in bands.items()}}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", type=Path)
+    parser.add_argument("--checkpoint", type=Path, default=None, help="default: the shipped one")
+    parser.add_argument("--every", type=int, default=5)
+    parser.add_argument("--threshold", type=float, default=0.7)
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    import torch
+    from rich.console import Console
+    from rich.table import Table
+
+    from perception.affordx import DEFAULT_CHECKPOINT, AffordX
+    from perception.knowledge import load_knowledge_base
+
+    torch.set_num_threads(1)
+    checkpoint = args.checkpoint or DEFAULT_CHECKPOINT
+    result = judge(AffordX.from_checkpoint(checkpoint), _trials(args.runs), max(1, args.every),
+                   args.threshold, load_knowledge_base())
+    result["checkpoint"], result["runs"] = str(checkpoint), str(args.runs)
+    table = Table(title=f"top detection at {args.threshold} or more, off the robot ({checkpoint})")
+    table.add_column("camera to detection")
+    for outcome in OUTCOMES:
+        table.add_column(outcome, justify="right")
+    for low, high in BANDS:
+        name = _band(low)
+        table.add_row(name, *(str(result["bands"].get(name, {}).get(o, 0)) for o in OUTCOMES))
+    console = Console()
+    console.print(table)
+    for key, value in result["totals"].items():
+        console.print(f"{key}: {value}")
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
