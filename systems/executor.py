@@ -156,6 +156,9 @@ class Candidate:
     category: str
     # later sub-tasks the backend also finds this object for, on the same frame
     needed_later: tuple[str, ...] = ()
+    # the head frame it was seen in and that camera's world pose (4 x 4)
+    frame: CameraFrame | None = None
+    X_WC: np.ndarray | None = None
 
 
 class SubTaskFailure(Exception):
@@ -450,7 +453,8 @@ class Executor:
             centroid = np.median(points, axis=0)
             if name in exclude or self._already_placed(centroid):
                 continue
-            candidates.append(Candidate(detection, centroid, points, name, category))
+            candidates.append(Candidate(detection, centroid, points, name, category,
+                                        frame=frame, X_WC=X_WC))
         beyond = []
         if choosing and self.decision_range > 0:
             distance = [float(np.linalg.norm(c.centroid - X_WC[:3, 3])) for c in candidates]
@@ -609,9 +613,28 @@ class Executor:
                 fallback = fallback or candidates
         return [], fallback
 
-    def _target_view(self, frame: CameraFrame, candidate: Candidate) -> PerceivedTarget:
-        """Split the view's cloud by the detection's mask into object and scene clouds."""
-        X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
+    def _refind(self, task: str, choice: Candidate, target_xyz: np.ndarray, first_look: bool,
+                where: str) -> tuple[CameraFrame, Candidate, np.ndarray | None]:
+        """The chosen target seen again from here: (frame, its detection, None). A learned
+        model may miss in one view what it found in the last: on the first look after the
+        choice (nothing touched it yet) the choosing view stands in, with that camera's pose,
+        since the object has not moved. Else ``lost``."""
+        frame, candidates = self._perceive(task, set(), choosing=False)
+        match = _nearest(candidates, target_xyz, choice.name)
+        if match is not None:
+            return frame, match, None
+        if first_look and choice.frame is not None:
+            self._event("refind_from_choice", object=choice.name, where=where,
+                        frame=choice.frame.index)
+            return choice.frame, choice, choice.X_WC
+        raise SubTaskFailure("lost", f"the target is not seen from the {where}")
+
+    def _target_view(self, frame: CameraFrame, candidate: Candidate,
+                     X_WC: np.ndarray | None = None) -> PerceivedTarget:
+        """Split the view's cloud by the detection's mask into object and scene clouds;
+        ``X_WC`` is the camera's pose when ``frame`` was taken (default: now)."""
+        if X_WC is None:
+            X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
         intrinsics = camera_intrinsics(self.station.camera_configs["head"])
         mask = candidate.detection.mask
         robot = np.isin(frame.label, self._robot_labels)  # the robot's self-filter
@@ -772,22 +795,18 @@ class Executor:
 
         while True:
             with self._phase("perceive"):
-                frame, candidates = self._perceive(task, set(), choosing=False)
-                match = _nearest(candidates, target_xyz, choice.name)
-                if match is None:
-                    raise SubTaskFailure("lost", "the target is not seen from the viewpoint")
+                first_look = grasp_try == 0 and moves == 0
+                frame, match, X_WC = self._refind(task, choice, target_xyz, first_look, "viewpoint")
                 target_xyz = match.centroid
                 reach = float(np.linalg.norm(mount_xy(self.base_pose()) - target_xyz[:2]))
                 # seen from afar: closer, with the arm's mount in reach (not after a
                 # deliberate move to another grasp pose, which may stand a little further)
                 if reach > MAX_REACH and not moves and self._approach_for_grasp(target_xyz):
-                    frame, candidates = self._perceive(task, set(), choosing=False)
-                    match = _nearest(candidates, target_xyz, choice.name)
-                    if match is None:
-                        raise SubTaskFailure("lost", "the target is not seen from the grasp pose")
+                    frame, match, X_WC = self._refind(task, choice, target_xyz, first_look,
+                                                      "grasp pose")
                     target_xyz = match.centroid
                     visited.append(self.base_pose())
-                target = self._target_view(frame, match)
+                target = self._target_view(frame, match, X_WC)
             placement = RobotPlacement.mobile(*self.base_pose(), float(self._head_tilt()))
             with self._phase("grasp_planning"):
                 scene = pick_scene(placement, self.known, target)
