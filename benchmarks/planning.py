@@ -70,13 +70,12 @@ from systems import load_scenario  # noqa: E402
 from systems.cameras import camera_intrinsics  # noqa: E402
 from systems.errors import ScenarioError  # noqa: E402
 from systems.layout import Layout, object_spec, resolve_layout  # noqa: E402
+from systems.robot import HEAD_HEIGHT, HEAD_X  # noqa: E402
 from systems.scenario import STOW_ARM_POSTURE  # noqa: E402
 from systems.station import build_station  # noqa: E402
 
 ROOM = (5.0, 4.0)
 WALL = 0.1
-HEAD_HEIGHT = 1.39  # head_tilt joint above the floor (afx_base.urdf)
-HEAD_X = -0.17  # head_tilt joint ahead of the base centre
 GRASP_REACH = 0.5  # m from the arm's mount to the target, horizontally
 CAMERA = ("{name: head, width: 640, height: 480, fps: 10.0, focal: !FovDegrees {y: 58.0}, "
           "z_far: 8.0, X_PB: {base_frame: 'afx_base::head_camera_link', "

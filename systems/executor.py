@@ -92,11 +92,10 @@ from systems.scene_geometry import (
     surface_under,
     top_box,
 )
+from systems.robot import HEAD_HEIGHT, HEAD_TILT_RANGE, HEAD_X
 from systems.station import Station
 
 STOW = np.array(STOW_ARM_POSTURE)
-HEAD_HEIGHT = 1.39  # head_tilt joint above the floor (afx_base.urdf)
-HEAD_X = -0.17  # head_tilt joint along the base's x
 LOOK_TILT_DEG = 28.0  # head tilt while searching: tables 1-4 m away in view
 MIN_OBJECT_POINTS = 30
 MAX_REACH = 0.62  # m, arm mount to target beyond which the base moves closer to grasp
@@ -518,7 +517,7 @@ class Executor:
         head = np.array([x + math.cos(yaw) * HEAD_X, y + math.sin(yaw) * HEAD_X])
         tilt = math.atan2(HEAD_HEIGHT - float(target[2]),
                           float(np.linalg.norm(np.asarray(target[:2]) - head)))
-        return float(np.clip(tilt, math.radians(-29.0), math.radians(74.0)))
+        return float(np.clip(tilt, *HEAD_TILT_RANGE))
 
     def _find(self, task: str, exclude: set[str]) -> list[Candidate]:
         """Perceive; when nothing serves the task here, turn on the spot and look again, then

@@ -30,6 +30,11 @@ BASE_JOINTS = ("base_x", "base_y", "base_yaw", "head_tilt")
 ARM_JOINTS = tuple(f"arm_joint_{i}" for i in range(1, 8))
 FINGER_JOINTS = ("finger_left_joint", "finger_right_joint")
 MAX_GRIPPER_WIDTH = 0.11  # two fingers of 0.055 m travel each
+HEAD_HEIGHT = 1.39  # m, the head_tilt joint above the floor (afx_base.urdf)
+HEAD_X = -0.17  # m, the head_tilt joint along the base's x
+# Head tilts the executor and the room views command (radians; positive looks down), a
+# degree inside the joint's -30..75 degree limits.
+HEAD_TILT_RANGE = (math.radians(-29.0), math.radians(74.0))
 BASE_CLEARANCE = 0.0  # the base link's own geometry already starts 2 cm above its frame
 
 # PD gains (p, d) keyed by actuator name: Drake's drivers key gains by actuator, not joint.

@@ -42,14 +42,12 @@ from systems.dataset_generation import catalogue, load_config_file, write_datase
 from systems.errors import ScenarioError
 from systems.furniture import FurniturePiece
 from systems.layout import resolve_layout
-from systems.robot import ARM_JOINTS, BASE_JOINTS
+from systems.robot import ARM_JOINTS, BASE_JOINTS, HEAD_HEIGHT, HEAD_TILT_RANGE
 from systems.scenario import STOW_ARM_POSTURE, ObjectSample, Scenario, load_scenario
 from systems.station import build_station
 
 ROOM_VIEWS_VERSION = 1
 REPO = Path(__file__).resolve().parent.parent
-HEAD_HEIGHT = 1.39  # m, the head's tilt axis above the floor (afx_base.urdf)
-HEAD_TILT_LIMITS = (math.radians(-29.0), math.radians(74.0))
 BASE_CLEARANCE = 0.4  # m from the base's centre to any furniture box or wall
 POSE_TRIES = 200  # base poses drawn per view before the view gives up on its surface
 SCENE_TRIES = 8  # category draws per scene before a scene gives up
@@ -162,7 +160,7 @@ def viewing_pose(rng: np.random.Generator, config: RoomViewConfig, surface, piec
             rng.uniform(-config.heading_jitter_deg, config.heading_jitter_deg))
         tilt = math.atan2(HEAD_HEIGHT - centre[2], float(np.linalg.norm(to_centre)))
         tilt += math.radians(rng.uniform(-config.tilt_jitter_deg, config.tilt_jitter_deg))
-        return float(xy[0]), float(xy[1]), heading, float(np.clip(tilt, *HEAD_TILT_LIMITS))
+        return float(xy[0]), float(xy[1]), heading, float(np.clip(tilt, *HEAD_TILT_RANGE))
     return None
 
 
