@@ -89,6 +89,7 @@ from systems.scene_geometry import (
     occupancy_from_geometry,
     room_boxes,
     seen_above,
+    surface_box,
     surface_under,
     top_box,
 )
@@ -426,6 +427,10 @@ class Executor:
             self.save_frame(frame)
         return frame
 
+    def _robot_mask(self, frame: CameraFrame) -> np.ndarray:
+        """The frame's pixels on the robot's own bodies (its self-filter)."""
+        return np.isin(frame.label, self._robot_labels)
+
     def _perceive(self, task: str, exclude: set[str], choosing: bool = True
                   ) -> tuple[CameraFrame, list[Candidate]]:
         """The head frame's candidates for ``task``, off the robot's own body; when
@@ -435,7 +440,7 @@ class Executor:
         rgb = frame.color[..., :3]
         if callable(getattr(self.backend, "set_labels", None)):
             self.backend.set_labels(frame.label)
-        robot = np.isin(frame.label, self._robot_labels)
+        robot = self._robot_mask(frame)
         seen = self.backend.predict(rgb, task)
         detections = off_the_robot(seen, robot)
         kept = above_threshold(detections, self.threshold if choosing else
@@ -636,7 +641,7 @@ class Executor:
             X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
         intrinsics = camera_intrinsics(self.station.camera_configs["head"])
         mask = candidate.detection.mask
-        robot = np.isin(frame.label, self._robot_labels)  # the robot's self-filter
+        robot = self._robot_mask(frame)
         scene_depth = np.where(mask | robot, np.inf, frame.depth)
         scene = depth_to_cloud(scene_depth, intrinsics, stride=2).transformed(X_WC).points
         support = surface_under(self.known, candidate.centroid, below=0.4, floor=True)
@@ -1015,7 +1020,7 @@ class Executor:
         frame = self._render("head")
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
         intrinsics = camera_intrinsics(self.station.camera_configs["head"])
-        robot = np.isin(frame.label, self._robot_labels)
+        robot = self._robot_mask(frame)
         cloud = depth_to_cloud(np.where(robot, np.inf, frame.depth), intrinsics,
                                stride=2).transformed(X_WC).points
         X_WT = self._tcp_pose()
@@ -1182,12 +1187,9 @@ def _nearest(candidates: list[Candidate], xyz: np.ndarray, name: str) -> Candida
 def over_surface(surface, xyz: np.ndarray, margin: float = 0.1, height: float = 0.4) -> bool:
     """Whether a point lies over a furniture surface's rectangle (within ``margin`` of its
     edges, at most ``height`` above it): where a far detection stands."""
-    c, s = math.cos(surface.yaw), math.sin(surface.yaw)
-    dx, dy = float(xyz[0]) - surface.center[0], float(xyz[1]) - surface.center[1]
-    local = (c * dx + s * dy, -s * dx + c * dy)
-    return (abs(local[0]) <= surface.half_size[0] + margin
-            and abs(local[1]) <= surface.half_size[1] + margin
-            and -0.05 <= float(xyz[2]) - surface.center[2] <= height)
+    box = surface_box(surface)
+    return (bool(box.contains_xy(np.asarray(xyz)[None, :2], margin=margin)[0])
+            and -0.05 <= float(xyz[2]) - box.top <= height)
 
 
 def _wrap(angle: float) -> float:

@@ -103,12 +103,16 @@ class CarryPlanner(BasePlanner):
         return super().pose_free(pose) and self.raised.pose_free(pose)
 
 
-def top_box(piece: FurniturePiece) -> ObstacleBox:
-    """The piece's top surface as a thin box: the highest surface, its full rectangle."""
-    surface = piece.surfaces[-1]
+def surface_box(surface, name: str = "") -> ObstacleBox:
+    """A surface as a thin box whose top is the surface: its full rectangle, 3 cm deep."""
     return ObstacleBox(tuple(np.asarray(surface.center) - [0.0, 0.0, 0.015]),
                        (2 * surface.half_size[0], 2 * surface.half_size[1], 0.03), surface.yaw,
-                       f"{piece.name}_top")
+                       name or f"{surface.furniture}_{surface.level}")
+
+
+def top_box(piece: FurniturePiece) -> ObstacleBox:
+    """The piece's top surface as a thin box: the highest surface, its full rectangle."""
+    return surface_box(piece.surfaces[-1], f"{piece.name}_top")
 
 
 def surface_under(boxes: list[ObstacleBox], xyz: np.ndarray, below: float = 0.25,

@@ -201,8 +201,8 @@ class Trainer:
         if not records:
             raise ValueError(f"{self.data}: no finished train scene groups to crop for the refine stage")
         sources = [(self.data, records)]
-        if refine.extra_data:
-            extra = Path(refine.extra_data).expanduser()
+        extra = Path(refine.extra_data).expanduser() if refine.extra_data else None
+        if extra is not None:
             extra_records = [r for r in RecordStore(extra).records() if r.split == "train"]
             extra_records = extra_records[: refine.extra_images or None]
             if not extra_records:
@@ -228,8 +228,8 @@ class Trainer:
         checkpoint.meta["refiner"] = {
             "config": dataclasses.asdict(refine.crop),
             "training": {"source": str(source), "images": len(records), "crops": len(crops),
-                         **({"extra_data": refine.extra_data, "extra_dataset_seed": _dataset_seed(Path(refine.extra_data)),
-                             "extra_images": len(sources[1][1])} if refine.extra_data else {}),
+                         **({"extra_data": refine.extra_data, "extra_dataset_seed": _dataset_seed(extra),
+                             "extra_images": len(sources[1][1])} if extra is not None else {}),
                          "steps": stage.steps, "lr": stage.lr, "seconds": round(time.time() - started, 1),
                          "last_losses": {k: round(v, 4) for k, v in last.items()},
                          "settings": dataclasses.asdict(refine), "data": str(self.data),
