@@ -109,6 +109,46 @@ def test_the_refine_stage_adds_a_crop_refiner_that_inference_uses(smoke: Path, t
     assert all(d.mask.shape == (120, 160) for d in detections)
 
 
+def test_adapt_trains_a_distilled_checkpoint_on_a_second_dataset_and_keeps_its_bank(
+        smoke: Path, tmp_path: Path) -> None:
+    cache = tmp_path / "cache"
+    source_run = tmp_path / "source"
+    distilled = load_train_config(SLIM, _stages("{name: teacher, steps: 2}",
+                                                "{name: distill, steps: 2, init_from: teacher}"))
+    Trainer(distilled, smoke, source_run, "cpu", cache, False, log=lambda m: None).run()
+    source = source_run / "final.safetensors"
+    # extra_data: the smoke set again, cached under its own directory
+    extra = tmp_path / "extra"
+    extra.symlink_to(smoke, target_is_directory=True)
+    adapt = load_train_config(SLIM, TINY + f"extra_data: '{extra}', extra_fraction: 1.0, "
+                              f"stages: [{{name: adapt, steps: 3, init_checkpoint: '{source}'}}]}}")
+    trainer = Trainer(adapt, smoke, tmp_path / "adapted", "cpu", cache, False, log=lambda m: None)
+    sampler = trainer.sampler()
+    assert sampler.extra_start == len(sampler.split) // 2
+    indices = [i for i, _ in sampler.draw(np.random.default_rng(0), 50)]
+    assert min(indices) >= sampler.extra_start  # extra_fraction 1: only the second dataset
+    trainer.run()
+    rows = [json.loads(line) for line in (tmp_path / "adapted" / "adapt" / "log.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in rows] == [1, 2, 3] and all(np.isfinite(r["total"]) for r in rows)
+    assert "cluster" in rows[0] and "soft_target" not in rows[0]
+    before, after = load_file(str(source)), load_file(str(tmp_path / "adapted" / "final.safetensors"))
+    assert before.keys() == after.keys()
+    for key in ("bank.centres", "bank.centre_counts", "bank.counts"):
+        torch.testing.assert_close(after[key], before[key])  # the bank is frozen
+    assert any(not torch.equal(after[k], before[k]) for k in before if k.startswith("net."))
+    meta = json.loads((tmp_path / "adapted" / "final.json").read_text())
+    assert meta["stage"] == "adapt" and meta["prompt"] == "pronoun"
+    assert meta["training"]["extra_dataset_seed"] == 0
+    model = AffordX.from_checkpoint(tmp_path / "adapted" / "final.safetensors")
+    detections = model.predict(np.zeros((120, 160, 3), np.uint8), "drink water with something")
+    assert all(d.mask.shape == (120, 160) for d in detections)
+    # a teacher (noun prompts, no bank) cannot be adapted
+    teacher = load_train_config(SLIM, TINY + "stages: [{name: adapt, steps: 1, init_checkpoint: "
+                                f"'{source_run / 'teacher' / 'final.safetensors'}'}}]}}")
+    with pytest.raises(ValueError, match="adapt needs a distilled checkpoint"):
+        Trainer(teacher, smoke, tmp_path / "t", "cpu", cache, False, log=lambda m: None).run()
+
+
 def test_bad_config_fields_exit_2_with_one_line(tmp_path: Path, smoke: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("stages: [{name: teacher, steps: 3, lr: fast}]\n")
@@ -122,8 +162,14 @@ def test_bad_config_fields_exit_2_with_one_line(tmp_path: Path, smoke: Path) -> 
         load_train_config(SLIM, "{model: {widht: 3}}")
     with pytest.raises(ConfigError, match=r"stages\[0\]: refine needs init_from"):
         load_train_config(SLIM, "{stages: [{name: refine, steps: 3}]}")
-    with pytest.raises(ConfigError, match=r"stages\[0\].init_checkpoint: only the refine stage"):
+    with pytest.raises(ConfigError, match=r"stages\[0\].init_checkpoint: only the adapt and refine"):
         load_train_config(SLIM, "{stages: [{name: teacher, steps: 3, init_checkpoint: x.safetensors}]}")
+    with pytest.raises(ConfigError, match=r"stages\[0\]: adapt needs init_checkpoint"):
+        load_train_config(SLIM, "{stages: [{name: adapt, steps: 3}]}")
+    with pytest.raises(ConfigError, match=r": extra_data: .* is not a dataset directory"):
+        load_train_config(SLIM, f"{{extra_data: '{tmp_path}'}}")
+    with pytest.raises(ConfigError, match=r"extra_fraction: must be within"):
+        load_train_config(SLIM, "{extra_fraction: 1.5}")
     with pytest.raises(ConfigError, match=r"refine.extra_data: .* is not a dataset directory"):
         load_train_config(SLIM, f"{{refine: {{extra_data: '{tmp_path}'}}}}")
     with pytest.raises(ConfigError, match=r"refine.crop.sides: unknown field"):

@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-STAGES = ("teacher", "student", "distill", "refine")
+STAGES = ("teacher", "student", "distill", "adapt", "refine")
 
 
 class ConfigError(ValueError):
@@ -134,7 +134,7 @@ class StageConfig:
     steps: int = 1000
     lr: float = 3e-4
     init_from: str = ""  # a finished earlier stage whose weights start this one
-    # refine only: a checkpoint file to add the refiner to, instead of an earlier stage's
+    # adapt and refine: a checkpoint file to start from, instead of an earlier stage's
     init_checkpoint: str = ""
     minutes: float = 0.0  # wall-clock cap (0: none); the stage ends early and saves its final
 
@@ -154,6 +154,11 @@ class TrainConfig:
     serving_task_fraction: float = 0.4  # a seen task some annotated object serves
     # the rest: any seen task (mostly negatives)
     train_groups: int = 0  # use the first N finished train scene groups (0: all)
+    # A second SimAff-format dataset for the network's stages, e.g. the robot's own head-camera
+    # views of the rooms (``afx dataset room-views``): its train split is cached and drawn from
+    # with probability ``extra_fraction`` (the rest from --data); "" for none.
+    extra_data: str = ""
+    extra_fraction: float = 0.5
     # Which objects are a task's positives: "rank1" (the task's most preferred category, as
     # `afx evaluate` scores: an image holding only lower-ranked servers has none) or "present"
     # (the most preferred serving category present in the image).
@@ -231,9 +236,12 @@ def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
                               f"earlier stage (earlier: {', '.join(names) or 'none'})")
         if stage.name == "distill" and "teacher" not in names:
             raise ConfigError(f"{source}: stages[{i}]: distill needs an earlier teacher stage")
-        if stage.init_checkpoint and stage.name != "refine":
-            raise ConfigError(f"{source}: stages[{i}].init_checkpoint: only the refine stage starts "
-                              "from a checkpoint file (the others use init_from)")
+        if stage.init_checkpoint and stage.name not in ("adapt", "refine"):
+            raise ConfigError(f"{source}: stages[{i}].init_checkpoint: only the adapt and refine "
+                              "stages start from a checkpoint file (the others use init_from)")
+        if stage.name == "adapt" and not stage.init_checkpoint:
+            raise ConfigError(f"{source}: stages[{i}]: adapt needs init_checkpoint (a distilled "
+                              "checkpoint whose memory bank it keeps)")
         if stage.name == "refine" and not (stage.init_from or stage.init_checkpoint):
             raise ConfigError(f"{source}: stages[{i}]: refine needs init_from (an earlier stage) or "
                               "init_checkpoint (a trained checkpoint)")
@@ -246,6 +254,13 @@ def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
     if extra and "refine" in names and not (Path(extra).expanduser() / "dataset.json").is_file():
         raise ConfigError(f"{source}: refine.extra_data: {extra} is not a dataset directory "
                           "(no dataset.json; make one with afx dataset room-views)")
+    network_stages = [n for n in names if n != "refine"]
+    if config.extra_data and network_stages and not (Path(config.extra_data).expanduser()
+                                                     / "dataset.json").is_file():
+        raise ConfigError(f"{source}: extra_data: {config.extra_data} is not a dataset directory "
+                          "(no dataset.json; make one with afx dataset room-views)")
+    if not 0.0 <= config.extra_fraction <= 1.0:
+        raise ConfigError(f"{source}: extra_fraction: must be within [0, 1], got {config.extra_fraction}")
     if config.refine.extra_images < 0:
         raise ConfigError(f"{source}: refine.extra_images: must be >= 0 (0: all)")
     if config.positives not in ("rank1", "present"):

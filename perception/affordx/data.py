@@ -45,8 +45,12 @@ class Sampler:
     def __init__(self, split: CachedSplit, kb: KnowledgeBase, text: PromptEncoder, max_text_len: int,
                  own_task_fraction: float, serving_task_fraction: float, augment: bool,
                  crop_min: float, min_kept_fraction: float, device: torch.device,
-                 levels: tuple[int, ...], positives: str = "rank1"):
+                 levels: tuple[int, ...], positives: str = "rank1", extra_start: int = 0,
+                 extra_fraction: float = 0.0):
         self.split = split
+        # images from extra_start on are a second dataset's, drawn with probability extra_fraction
+        self.extra_start = extra_start if 0 < extra_start < len(split) else 0
+        self.extra_fraction = extra_fraction if self.extra_start else 0.0
         self.kb = kb
         self.text = text
         self.max_text_len = max_text_len
@@ -67,7 +71,12 @@ class Sampler:
     def draw(self, rng: np.random.Generator, batch_size: int) -> list[tuple[int, str]]:
         pairs = []
         for _ in range(batch_size):
-            index = int(rng.integers(len(self.split)))
+            if not self.extra_start:
+                index = int(rng.integers(len(self.split)))
+            elif rng.random() < self.extra_fraction:
+                index = int(rng.integers(self.extra_start, len(self.split)))
+            else:
+                index = int(rng.integers(self.extra_start))
             u = rng.random()
             own, serving = self.fractions
             task = self.split.images[index]["task"]

@@ -61,6 +61,14 @@ class CachedSplit:
         return np.asarray(self.groups[image["group"]].masks[first:first + len(image["categories"])])
 
 
+def concat_splits(first: CachedSplit, second: CachedSplit) -> CachedSplit:
+    """One split over both datasets' cached groups (same backbone and resolution); the images of
+    ``second`` come after those of ``first``."""
+    offset = len(first.groups)
+    images = first.images + [{**image, "group": image["group"] + offset} for image in second.images]
+    return CachedSplit(first.root, first.groups + second.groups, images)
+
+
 def cache_key(data_root: Path, width: int, height: int) -> str:
     meta = json.loads((Path(data_root) / "dataset.json").read_text())
     blob = json.dumps({"seed": meta.get("seed"), "config": meta.get("config"),

@@ -34,7 +34,7 @@ from perception.affordx.checkpoint import Checkpoint, load_checkpoint, load_weig
 from perception.affordx.config import STAGES, StageConfig, TrainConfig, config_to_dict
 from perception.affordx.data import Sampler, prompts_for
 from perception.affordx.distill import (MemoryBank, cluster_loss, soft_binary_target_loss)
-from perception.affordx.features import load_or_build, split_groups
+from perception.affordx.features import concat_splits, load_or_build, split_groups
 from perception.affordx.inference import resolve_device
 from perception.affordx.losses import criterion
 from perception.affordx.model import AffordXNet, count_parameters
@@ -72,12 +72,20 @@ class Trainer:
             cfg, model = self.config, self.model_config
             split = load_or_build(self.data, "train", model.input_width, model.input_height,
                                   self.cache, self.device, self.progress, cfg.train_groups)
+            self.log(f"train split: {len(split)} images, features cached in {split.root}")
+            extra_start = 0
+            if cfg.extra_data:
+                extra_root = Path(cfg.extra_data).expanduser()
+                extra = load_or_build(extra_root, "train", model.input_width, model.input_height,
+                                      extra_root / "cache" / "affordx", self.device, self.progress)
+                self.log(f"extra_data train split: {len(extra)} images, drawn "
+                         f"{cfg.extra_fraction:.0%} of the time, features cached in {extra.root}")
+                extra_start, split = len(split), concat_splits(split, extra)
             self.text.encode(prompts_for(self.kb))
             self._sampler = Sampler(split, self.kb, self.text, model.max_text_len,
                                     cfg.own_task_fraction, cfg.serving_task_fraction, cfg.augment,
                                     cfg.crop_min, cfg.min_kept_fraction, self.device, model.levels,
-                                    cfg.positives)
-            self.log(f"train split: {len(split)} images, features cached in {split.root}")
+                                    cfg.positives, extra_start, cfg.extra_fraction)
         return self._sampler
 
     def rng(self, stage_index: int, step: int) -> np.random.Generator:
@@ -124,12 +132,14 @@ class Trainer:
             return self.run_refine(stage, directory)
         sampler = self.sampler()
         torch.manual_seed(cfg.seed + index)
-        if stage.init_from:
+        bank = MemoryBank(cfg.distill.bank_size, self.model_config.d_model)
+        if stage.name == "adapt":
+            net, bank = self._load_distilled(Path(stage.init_checkpoint))
+        elif stage.init_from:
             net = self._load_net(self.out / stage.init_from / "final.safetensors")
         else:
             net = AffordXNet(self.model_config).to(self.device)
         optimizer = torch.optim.AdamW(net.parameters(), lr=stage.lr, weight_decay=cfg.weight_decay)
-        bank = MemoryBank(cfg.distill.bank_size, self.model_config.d_model)
         teacher = None
         if stage.name == "distill":
             teacher = self._load_net(self.out / "teacher" / "final.safetensors").eval()
@@ -257,6 +267,8 @@ class Trainer:
             out = net(batch.features, **batch.student_text)
             total, terms, _ = criterion(out, batch.student_targets, cfg.loss)
             return total, {"total": float(total.detach()), **terms}
+        if stage == "adapt":
+            return self._adapt_loss(net, bank, batch)
         with torch.no_grad():
             teacher_out = teacher(batch.features, **batch.teacher_text)
         for i in torch.nonzero(batch.has_positive).flatten().tolist():
@@ -282,6 +294,38 @@ class Trainer:
         return total, {"total": float(total.detach()), **terms, "cluster": float(pull.detach()),
                        "soft_target": float(soft.detach())}
 
+    def _adapt_loss(self, net: AffordXNet, bank: MemoryBank, batch) -> tuple[torch.Tensor, dict[str, float]]:
+        """The student on pronoun prompts through its frozen bank's cluster selector, as at
+        inference: the detection losses on the new images, and the cluster loss keeps its
+        pronoun feature near the centres it selects. No teacher, and the bank never changes."""
+        chosen: dict[str, torch.Tensor] = {}
+
+        def select(feature: torch.Tensor):
+            centre, found = bank.select(batch.tasks, feature)
+            chosen["centre"], chosen["found"] = centre, found
+            return centre, found
+
+        out = net(batch.features, **batch.student_text, select=select)
+        total, terms, _ = criterion(out, batch.student_targets, self.config.loss)
+        pull = cluster_loss(out["object_feature"], chosen["centre"], chosen["found"])
+        total = total + self.config.distill.cluster_weight * pull
+        return total, {"total": float(total.detach()), **terms, "cluster": float(pull.detach())}
+
+    def _load_distilled(self, path: Path) -> tuple[AffordXNet, MemoryBank]:
+        """A distilled checkpoint's network and its memory bank, for the adapt stage."""
+        checkpoint = load_checkpoint(path)
+        if not checkpoint.bank or checkpoint.prompt != "pronoun":
+            raise ValueError(f"{path}: adapt needs a distilled checkpoint (pronoun prompts and a "
+                             "memory bank); this one has none")
+        if checkpoint.model != self.model_config:
+            raise ValueError(f"{path}: its model config differs from the training config's size / "
+                             "model (set them to the checkpoint's)")
+        net = AffordXNet(checkpoint.model)
+        load_weights(net, checkpoint, path)
+        bank = MemoryBank.from_tensors(checkpoint.bank_tasks, checkpoint.bank,
+                                       self.config.distill.bank_size, self.model_config.d_model)
+        return net.to(self.device), bank
+
     @torch.no_grad()
     def _prefill(self, bank: MemoryBank, teacher: AffordXNet, sampler: Sampler, index: int,
                  batches: int, offset: int = 2 * 10**6) -> None:
@@ -306,9 +350,18 @@ class Trainer:
                 "distill": dataclasses.asdict(self.config.distill),
                 "training": {"config": config_to_dict(self.config), "data": str(self.data),
                              "dataset_seed": _dataset_seed(self.data),
+                             **({"extra_dataset_seed": _dataset_seed(Path(self.config.extra_data).expanduser())}
+                                if self.config.extra_data else {}),
                              "device": str(self.device)}}
+        refiner = {}
+        if stage.name == "adapt":  # the source's refiner reads crops, not this network's features
+            source = load_checkpoint(stage.init_checkpoint)
+            refiner = source.refiner
+            if refiner:
+                meta["refiner"] = {**source.meta["refiner"], "carried_from": stage.init_checkpoint}
         save_checkpoint(path, Checkpoint(self.model_config, net.state_dict(), tensors, names,
-                                         "noun" if stage.name == "teacher" else "pronoun", meta))
+                                         "noun" if stage.name == "teacher" else "pronoun", meta,
+                                         refiner))
 
     def _resume(self, directory: Path, net: AffordXNet, optimizer, bank: MemoryBank):
         checkpoint = load_checkpoint(directory / "last.safetensors")
