@@ -11,6 +11,7 @@ thread reports CPU time per frame, which on a shared machine says what an idle c
 checkpoint (assets/affordx/slim.safetensors) the slim config is built with random weights,
 and the table says so: speed and memory do not depend on the weights' values, but a random
 model keeps a different number of detections above its score floor.
+A last run times sliced inference (2 x 2 tiles beside the whole frame, ``perception.tiles: 2``).
 Targets (issue 4): >= 10 FPS, <= 30M trainable parameters, <= 1.5 GB peak RSS.
 """
 
@@ -63,7 +64,7 @@ def _random_checkpoint(folder: Path) -> Path:
 
 
 def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path | None,
-           threads: int, decode: str = "auto") -> dict:
+           threads: int, decode: str = "auto", tiles: int = 1) -> dict:
     """Runs in the fresh subprocess: load, warm up, time ``frames`` predictions."""
     import torch
 
@@ -72,6 +73,7 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
 
     started = time.perf_counter()
     model = AffordX.from_checkpoint(checkpoint, decode=decode)
+    model.tiles = tiles
     load_s = time.perf_counter() - started
     rgb, source = _test_image(image, width, height)
     for _ in range(3):
@@ -105,15 +107,15 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
         "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2,
         "threads": torch.get_num_threads(),
         "input_size": [model.config.input_width, model.config.input_height],
-        "decode": model.decode, "has_refiner": model.refiner is not None,
+        "decode": model.decode, "has_refiner": model.refiner is not None, "tiles": tiles,
     }
 
 
 def _run_worker(checkpoint: Path, width: int, height: int, frames: int, image: Path | None,
-                threads: int = 2, decode: str = "auto") -> dict:
+                threads: int = 2, decode: str = "auto", tiles: int = 1) -> dict:
     command = [sys.executable, __file__, "--worker", "--checkpoint", str(checkpoint),
                "--width", str(width), "--height", str(height), "--frames", str(frames),
-               "--threads", str(threads), "--decode", decode]
+               "--threads", str(threads), "--decode", decode, "--tiles", str(tiles)]
     if image:
         command += ["--image", str(image)]
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads), HF_HUB_OFFLINE="1")
@@ -135,10 +137,11 @@ def main() -> None:
     parser.add_argument("--height", type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--threads", type=int, default=2, help=argparse.SUPPRESS)
     parser.add_argument("--decode", default="auto", help=argparse.SUPPRESS)
+    parser.add_argument("--tiles", type=int, default=1, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         print(json.dumps(worker(args.checkpoint, args.width, args.height, args.frames, args.image,
-                                args.threads, args.decode)))
+                                args.threads, args.decode, args.tiles)))
         return
 
     from rich.console import Console
@@ -167,6 +170,8 @@ def main() -> None:
         # with the refiner, the cost of its second look: the dense decode in the same run
         dense = (_run_worker(checkpoint, *HEAD_CAMERA, args.frames, args.image, decode="dense")
                  if runs[0]["has_refiner"] else None)
+        # sliced inference as the executor can run it (perception.tiles: 2): 5 passes a frame
+        tiled = _run_worker(checkpoint, *HEAD_CAMERA, max(3, args.frames // 3), args.image, tiles=2)
     load = os.getloadavg()[0]
     first = runs[0]
     table = Table(title=f"Afford-X predict ({first['decode']} decode), {weights}, {first['threads']} threads, "
@@ -192,12 +197,15 @@ def main() -> None:
         table.add_row(f"dense decode at {HEAD_CAMERA[0]}x{HEAD_CAMERA[1]} (no refiner; same run)",
                       f"{dense['fps_median']:.1f} FPS; {dense['ms_median']:.0f} ms "
                       f"(the refiner adds {first['ms_median'] - dense['ms_median']:.0f} ms)", "")
+    table.add_row(f"2 x 2 tiles + whole frame at {HEAD_CAMERA[0]}x{HEAD_CAMERA[1]} (perception.tiles: 2)",
+                  f"{tiled['fps_median']:.1f} FPS; {tiled['ms_median']:.0f} ms; peak RSS "
+                  f"{tiled['peak_rss_gb']:.2f} GB", "")
     table.add_row("image", f"{first['image']}; {first['detections']} detections kept", "")
     Console().print(table)
     if args.json:
         args.json.write_text(json.dumps({"weights": weights, "checkpoint": str(checkpoint),
                                          "load_average": load, "runs": runs, "single_thread": single,
-                                         "dense_decode": dense},
+                                         "dense_decode": dense, "tiled": tiled},
                                         indent=1) + "\n")
 
 

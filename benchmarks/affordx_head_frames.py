@@ -1,7 +1,7 @@
 """What would a learned backend choose on the executor's own head-camera frames?
 
     .venv/bin/python benchmarks/affordx_head_frames.py RUNS [--checkpoint CKPT] [--every 5]
-        [--threshold 0.7] [--json OUT]
+        [--threshold 0.7] [--tiles N] [--json OUT]
 
 ``RUNS`` is a run directory or a sweep directory (every trial under ``trials/``). Runs record
 each head frame with its depth and label images (``frames/head_NNNN.npz``), the task asked at
@@ -102,6 +102,8 @@ def main() -> None:
     parser.add_argument("--checkpoint", type=Path, default=None, help="default: the shipped one")
     parser.add_argument("--every", type=int, default=5)
     parser.add_argument("--threshold", type=float, default=0.7)
+    parser.add_argument("--tiles", type=int, default=1,
+                        help="sliced inference: N x N tiles beside the whole frame (1: none)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     import torch
@@ -113,10 +115,12 @@ def main() -> None:
 
     torch.set_num_threads(1)
     checkpoint = args.checkpoint or DEFAULT_CHECKPOINT
-    result = judge(AffordX.from_checkpoint(checkpoint), _trials(args.runs), max(1, args.every),
-                   args.threshold, load_knowledge_base())
-    result["checkpoint"], result["runs"] = str(checkpoint), str(args.runs)
-    table = Table(title=f"top detection at {args.threshold} or more, off the robot ({checkpoint})")
+    model = AffordX.from_checkpoint(checkpoint)
+    model.tiles = max(1, args.tiles)
+    result = judge(model, _trials(args.runs), max(1, args.every), args.threshold, load_knowledge_base())
+    result["checkpoint"], result["runs"], result["tiles"] = str(checkpoint), str(args.runs), model.tiles
+    table = Table(title=f"top detection at {args.threshold} or more, off the robot ({checkpoint}, "
+                        f"tiles {model.tiles})")
     table.add_column("camera to detection")
     for outcome in OUTCOMES:
         table.add_column(outcome, justify="right")

@@ -68,6 +68,7 @@ def _affordx_backend(config: AffordXPerception, source: str) -> LearnedBackend:
         raise ScenarioError(source, "perception.checkpoint", f"{shipped}{error}") from None
     except ValueError as error:  # a head the checkpoint lacks (decode: refined without a refiner)
         raise ScenarioError(source, "perception.decode", str(error).removeprefix("decode: ")) from None
+    model.tiles = config.tiles
     return LearnedBackend(model, config.score_threshold, decision_range=config.decision_range)
 
 

@@ -194,6 +194,10 @@ class AffordXPerception:
     # head camera's recorded frames its top choices beyond 1.5 m were almost never right
     # (docs/executor.md).
     decision_range: float = 1.5
+    # Sliced inference (perception/affordx/tiling.py): 1 sees each head frame whole; N adds
+    # N x N overlapping tiles, each at the network's resolution, for the small objects of a
+    # room-sized view (N*N + 1 network passes per frame).
+    tiles: int = 1
 
 
 @dc.dataclass
@@ -596,6 +600,9 @@ def validate_scenario(scenario: Scenario, source: str) -> None:
     reach = getattr(scenario.perception, "decision_range", 0.0)
     _require(math.isfinite(reach) and reach >= 0.0, source, "perception.decision_range",
              "must be >= 0 metres (0: any distance)")
+    tiles = getattr(scenario.perception, "tiles", 1)
+    _require(isinstance(tiles, int) and 1 <= tiles <= 4, source, "perception.tiles",
+             f"expected a whole number from 1 to 4, got {tiles!r}")
     decode = getattr(scenario.perception, "decode", "auto")
     _require(decode in AFFORDX_DECODES, source, "perception.decode",
              f"unknown head {decode!r} (known: {', '.join(AFFORDX_DECODES)})")

@@ -300,6 +300,12 @@ def test_cli_evaluates_a_checkpoint(dataset: Path, random_checkpoint: Path, tmp_
     assert len(entries) == figures["detections"] > 0
     assert {e["image_id"] for e in entries} <= set(range(10))
     assert 0.0 <= figures["map50_mask"] <= 100.0
+    tiled = tmp_path / "tiled.json"
+    result = CliRunner().invoke(app, ["evaluate", "--checkpoint", str(random_checkpoint), "--data",
+                                      str(dataset), "--json", str(tiled), "--limit", "2", "--tiles", "2",
+                                      "-q"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(tiled.read_text())["tiles"] == 2
     broken = tmp_path / "broken.safetensors"
     broken.write_bytes(b"not a checkpoint")
     (tmp_path / "broken.json").write_text("{}")

@@ -321,6 +321,8 @@ def test_a_far_detection_marks_the_surface_it_stands_on() -> None:
     ("{executor: {max_standoffs: -1}}", "executor.max_standoffs"),
     ("{executor: {refind_threshold: 0}}", "executor.refind_threshold"),
     ("{perception: !AffordXPerception {decision_range: -1}}", "perception.decision_range"),
+    ("{perception: !AffordXPerception {tiles: 0}}", "perception.tiles"),
+    ("{perception: !AffordXPerception {tiles: 9}}", "perception.tiles"),
     ("{executor: {refind_threshold: 1.5}}", "executor.refind_threshold"),
     ("{executor: {search_surfaces: 17}}", "executor.search_surfaces"),
     ("{executor: {hold_seconds: -1}}", "executor.hold_seconds"),

@@ -136,8 +136,9 @@ def load_eval_set(root: Path, split: str = "test", limit: int | None = None,
 
 
 def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBase,
-                 decode: str = "auto") -> AffordanceBackend:
-    """The backend to evaluate: the learned model from a checkpoint, or the annotation oracle."""
+                 decode: str = "auto", tiles: int = 1) -> AffordanceBackend:
+    """The backend to evaluate: the learned model from a checkpoint (``tiles`` x ``tiles``
+    sliced inference beside the whole image when above 1), or the annotation oracle."""
     if name == "oracle":
         return AnnotationOracle(knowledge_base)
     if name != "affordx":
@@ -152,8 +153,12 @@ def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBa
 
     if decode not in DECODES:
         raise EvaluationError(f"--decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
+    if tiles < 1:
+        raise EvaluationError(f"--tiles: must be at least 1, got {tiles}")
     try:
-        return AffordX.from_checkpoint(Path(checkpoint), decode=decode)
+        model = AffordX.from_checkpoint(Path(checkpoint), decode=decode)
+        model.tiles = tiles
+        return model
     except CheckpointError as error:
         raise EvaluationError(str(error)) from None
     except ValueError as error:  # a head the checkpoint lacks

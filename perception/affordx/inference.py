@@ -38,6 +38,7 @@ from perception.affordx.distill import MemoryBank
 from perception.affordx.model import AffordXNet, scores_from_logits
 from perception.affordx.refiner import CropRefiner, crop_features, crop_windows, from_window
 from perception.affordx.text import Prompt, pronoun_prompt, shared_prompt_encoder
+from perception.affordx.tiling import cut_by_inner_edge, merge, tile_windows, to_frame
 from perception.knowledge.model import normalize_task
 
 SCORE_FLOOR = 0.05
@@ -153,6 +154,9 @@ class AffordX:
         self._bank_for: dict[str, str | None] = {}
         self.mask_threshold = mask_logit_threshold(self.meta)
         self._task_embeddings: dict[str, torch.Tensor] = {}
+        # sliced inference (tiling.py): 1 sees the frame alone; n adds n x n overlapping tiles
+        self.tiles = 1
+        self.tile_overlap = 0.25
 
     @staticmethod
     def from_checkpoint(path: str | Path, device: str = "cpu", decode: str = "auto") -> "AffordX":
@@ -216,10 +220,42 @@ class AffordX:
                              + ("" if prompts is None else f" and {len(prompts)} prompts"))
         if not images:
             return []
+        if self.tiles > 1:
+            return self._tiled(images, tasks, prompts)
+        return self._untiled(images, tasks, prompts)
+
+    def _untiled(self, images: list[np.ndarray], tasks: list[str],
+                 prompts: list[Prompt] | None) -> list[list[Detection]]:
         out = self.network_outputs(images, tasks, prompts)
         if self.decode == "refined":
             return [self._refined_detections(out, i, images[i], tasks[i]) for i in range(len(images))]
         return [self._detections(out, i, img.shape[:2]) for i, img in enumerate(images)]
+
+    def _tiled(self, images: list[np.ndarray], tasks: list[str],
+               prompts: list[Prompt] | None) -> list[list[Detection]]:
+        """Each image whole and as ``tiles`` x ``tiles`` overlapping tiles, in one batch;
+        tile detections cut by an inner edge dropped, the rest merged (tiling.py)."""
+        views, owners, windows = [], [], []
+        for i, rgb in enumerate(images):
+            height, width = rgb.shape[:2]
+            views.append(rgb)
+            owners.append(i)
+            windows.append(None)
+            for tile in tile_windows(height, width, self.tiles, self.tile_overlap):
+                views.append(np.ascontiguousarray(rgb[tile.y0:tile.y1, tile.x0:tile.x1]))
+                owners.append(i)
+                windows.append(tile)
+        seen = self._untiled(views, [tasks[i] for i in owners],
+                             None if prompts is None else [prompts[i] for i in owners])
+        gathered: list[list[Detection]] = [[] for _ in images]
+        for detections, owner, tile in zip(seen, owners, windows):
+            height, width = images[owner].shape[:2]
+            for detection in detections:
+                if tile is None:
+                    gathered[owner].append(detection)
+                elif not cut_by_inner_edge(detection, tile):
+                    gathered[owner].append(to_frame(detection, tile, height, width))
+        return [merge(found) for found in gathered]
 
     def network_outputs(self, images: list[np.ndarray], tasks: list[str],
                         prompts: list[Prompt] | None = None) -> dict:
