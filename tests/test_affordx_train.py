@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -139,6 +140,7 @@ def test_adapt_trains_a_distilled_checkpoint_on_a_second_dataset_and_keeps_its_b
     meta = json.loads((tmp_path / "adapted" / "final.json").read_text())
     assert meta["stage"] == "adapt" and meta["prompt"] == "pronoun"
     assert meta["training"]["extra_dataset_seed"] == 0
+    assert meta["training"]["init_checkpoint_sha256"] == hashlib.sha256(source.read_bytes()).hexdigest()
     model = AffordX.from_checkpoint(tmp_path / "adapted" / "final.safetensors")
     detections = model.predict(np.zeros((120, 160, 3), np.uint8), "drink water with something")
     assert all(d.mask.shape == (120, 160) for d in detections)

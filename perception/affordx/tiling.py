@@ -88,7 +88,7 @@ def merge(detections: list[Detection], iou: float = 0.5) -> list[Detection]:
             if box_overlap == 0.0:
                 continue  # disjoint boxes: masks cannot overlap
             if area and other_area:
-                inter = int(np.logical_and(detection.mask, other.mask).sum())
+                inter = _mask_intersection(detection, other)
                 overlap = inter / (area + other_area - inter)
             else:
                 overlap = box_overlap
@@ -99,6 +99,19 @@ def merge(detections: list[Detection], iou: float = 0.5) -> list[Detection]:
             kept.append(detection)
             areas.append(area)
     return kept
+
+
+def _mask_intersection(a: Detection, b: Detection) -> int:
+    """Pixels both masks cover, counted inside the boxes' overlap only (masks stay within
+    their boxes, give or take a pixel of rounding)."""
+    height, width = a.mask.shape
+    x0 = max(0, int(np.floor(max(a.box[0], b.box[0]))) - 1)
+    y0 = max(0, int(np.floor(max(a.box[1], b.box[1]))) - 1)
+    x1 = min(width, int(np.ceil(min(a.box[2], b.box[2]))) + 1)
+    y1 = min(height, int(np.ceil(min(a.box[3], b.box[3]))) + 1)
+    if x1 <= x0 or y1 <= y0:
+        return 0
+    return int(np.logical_and(a.mask[y0:y1, x0:x1], b.mask[y0:y1, x0:x1]).sum())
 
 
 def _box_iou(a, b) -> float:

@@ -18,6 +18,7 @@ step), so a resumed run draws the same batches as an uninterrupted one.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import shutil
@@ -359,6 +360,8 @@ class Trainer:
             refiner = source.refiner
             if refiner:
                 meta["refiner"] = {**source.meta["refiner"], "carried_from": stage.init_checkpoint}
+            # the source file may be replaced later (the shipped one is adapted in place)
+            meta["training"]["init_checkpoint_sha256"] = _sha256(Path(stage.init_checkpoint))
         save_checkpoint(path, Checkpoint(self.model_config, net.state_dict(), tensors, names,
                                          "noun" if stage.name == "teacher" else "pronoun", meta,
                                          refiner))
@@ -381,6 +384,11 @@ class Trainer:
 
     def plot(self) -> Path | None:
         return plot_losses(self.out)
+
+
+def _sha256(path: Path) -> str:
+    tensors = path if path.suffix == ".safetensors" else path.with_suffix(".safetensors")
+    return hashlib.sha256(tensors.read_bytes()).hexdigest()
 
 
 def _dataset_seed(root: Path):
