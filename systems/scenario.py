@@ -196,8 +196,10 @@ class AffordXPerception:
     decision_range: float = 1.5
     # Sliced inference (perception/affordx/tiling.py): 1 sees each head frame whole; N adds
     # N x N overlapping tiles, each at the network's resolution, for the small objects of a
-    # room-sized view (N*N + 1 network passes per frame).
-    tiles: int = 1
+    # room-sized view (N*N + 1 network passes per frame). On the head frames of the 20-seed
+    # build_workspace sweep, Afford-X's top choices within 1.5 m were right 34 of 72 times
+    # with 2, against 16 of 48 seeing each frame whole (same checkpoint; docs/executor.md).
+    tiles: int = 2
 
 
 @dc.dataclass

@@ -281,6 +281,8 @@ def test_scenario_picks_the_affordx_head_and_names_an_unknown_one(tmp_path) -> N
     backend = make_backend(AffordXPerception(checkpoint=str(path), decode="queries"))
     assert backend.model.decode == "queries"
     assert make_backend(AffordXPerception(checkpoint=str(path))).model.decode == "dense"  # no refiner
+    assert make_backend(AffordXPerception(checkpoint=str(path))).model.tiles == 2  # sliced by default
+    assert make_backend(AffordXPerception(checkpoint=str(path), tiles=1)).model.tiles == 1
     with pytest.raises(ScenarioError, match=r"perception.decode: 'refined' needs a checkpoint with a crop refiner"):
         make_backend(AffordXPerception(checkpoint=str(path), decode="refined"))
 
