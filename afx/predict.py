@@ -18,6 +18,7 @@ def predict(
     checkpoint: Path = typer.Option(None, "--checkpoint", help="Afford-X checkpoint (default: the shipped assets/affordx/slim.safetensors)."),
     out: Path = typer.Option(None, "--out", "-o", help="Overlay PNG to write (default: IMAGE_affordx.png in the current folder)."),
     threshold: float = typer.Option(DEFAULT_SCORE_THRESHOLD, "--threshold", help="Draw detections scoring at least this."),
+    tiles: int = typer.Option(1, "--tiles", min=1, max=4, help="Sliced inference: N x N overlapping tiles beside the whole image (2 for a room-sized head frame, as the executor runs it)."),
 ) -> None:
     """Run Afford-X on one image and write the overlay (masks, boxes, scores, task)."""
     if not 0.0 <= threshold <= 1.0:
@@ -35,7 +36,7 @@ def predict(
     from perception.knowledge import KnowledgeBase
 
     try:
-        model = load_backend("affordx", checkpoint or DEFAULT_CHECKPOINT, KnowledgeBase(()))
+        model = load_backend("affordx", checkpoint or DEFAULT_CHECKPOINT, KnowledgeBase(()), tiles=tiles)
     except EvaluationError as error:
         fail(str(error))
     detections = model.predict(rgb, task)

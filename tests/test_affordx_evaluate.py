@@ -358,6 +358,9 @@ def test_cli_predict_writes_an_overlay(random_checkpoint: Path, tmp_path: Path) 
     # Upscaled to >= 640 px wide with a banner on top; every detection drawn at threshold 0.
     assert overlay.shape[1] == 640 and overlay.shape[0] > 480
     assert re.search(r"(\d+) of \1 detections >= 0.00", result.output)
+    result = runner.invoke(app, ["predict", "--checkpoint", str(random_checkpoint), str(image),
+                                 "drink water with something", "--out", str(out), "--tiles", "2"])
+    assert result.exit_code == 0, result.output
     result = runner.invoke(app, ["predict", "--checkpoint", str(tmp_path / "none.safetensors"),
                                  str(image), "drink water with something"])
     assert result.exit_code == 2 and "no such checkpoint" in result.output

@@ -19,6 +19,9 @@ overlaps it best (IoU >= 0.5), else its filled box; ``"queries"`` reads the deco
 (the paper's output, score 1 - P(no-object)). At the budget the slim model trains with on CPU
 the dense head beats the queries (SimAff test 23.1 against 17.4 box mAP@0.5) and the refiner
 beats both (docs/affordx_evaluation.md).
+
+``AffordX.tiles`` above 1 adds sliced inference (``tiling.py``): the frame and N x N overlapping
+tiles of it go through the model in one batch, for the small objects of a room-sized frame.
 """
 
 from __future__ import annotations
