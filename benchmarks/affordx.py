@@ -72,8 +72,7 @@ def worker(checkpoint: Path, width: int, height: int, frames: int, image: Path |
     from perception.affordx import AffordX
 
     started = time.perf_counter()
-    model = AffordX.from_checkpoint(checkpoint, decode=decode)
-    model.tiles = tiles
+    model = AffordX.from_checkpoint(checkpoint, decode=decode, tiles=tiles)
     load_s = time.perf_counter() - started
     rgb, source = _test_image(image, width, height)
     for _ in range(3):

@@ -115,8 +115,7 @@ def main() -> None:
 
     torch.set_num_threads(1)
     checkpoint = args.checkpoint or DEFAULT_CHECKPOINT
-    model = AffordX.from_checkpoint(checkpoint)
-    model.tiles = max(1, args.tiles)
+    model = AffordX.from_checkpoint(checkpoint, tiles=max(1, args.tiles))
     result = judge(model, _trials(args.runs), max(1, args.every), args.threshold, load_knowledge_base())
     result["checkpoint"], result["runs"], result["tiles"] = str(checkpoint), str(args.runs), model.tiles
     table = Table(title=f"top detection at {args.threshold} or more, off the robot ({checkpoint}, "

@@ -62,13 +62,13 @@ def _affordx_backend(config: AffordXPerception, source: str) -> LearnedBackend:
                             f"{error}") from None
     path = Path(config.checkpoint).expanduser() if config.checkpoint else DEFAULT_CHECKPOINT
     try:
-        model = AffordX.from_checkpoint(path, decode=config.decode)
+        model = AffordX.from_checkpoint(path, decode=config.decode, tiles=config.tiles)
     except CheckpointError as error:
         shipped = "" if config.checkpoint else "the shipped checkpoint (checkpoint: \"\"): "
         raise ScenarioError(source, "perception.checkpoint", f"{shipped}{error}") from None
-    except ValueError as error:  # a head the checkpoint lacks (decode: refined without a refiner)
-        raise ScenarioError(source, "perception.decode", str(error).removeprefix("decode: ")) from None
-    model.tiles = config.tiles
+    except ValueError as error:  # "FIELD: why" (decode: refined without a refiner; tiles below 1)
+        field, _, why = str(error).partition(": ")
+        raise ScenarioError(source, f"perception.{field}", why) from None
     return LearnedBackend(model, config.score_threshold, decision_range=config.decision_range)
 
 

@@ -153,15 +153,11 @@ def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBa
 
     if decode not in DECODES:
         raise EvaluationError(f"--decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
-    if tiles < 1:
-        raise EvaluationError(f"--tiles: must be at least 1, got {tiles}")
     try:
-        model = AffordX.from_checkpoint(Path(checkpoint), decode=decode)
-        model.tiles = tiles
-        return model
+        return AffordX.from_checkpoint(Path(checkpoint), decode=decode, tiles=tiles)
     except CheckpointError as error:
         raise EvaluationError(str(error)) from None
-    except ValueError as error:  # a head the checkpoint lacks
+    except ValueError as error:  # a head the checkpoint lacks, or tiles below 1
         raise EvaluationError(f"--{error}") from None
 
 

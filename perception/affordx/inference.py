@@ -133,7 +133,9 @@ class AffordX:
     def __init__(self, net: AffordXNet, bank: MemoryBank, bank_tasks: list[str],
                  task_embeddings: np.ndarray | None, prompt: str, unseen_similarity: float,
                  device: torch.device, meta: dict | None = None, decode: str = "auto",
-                 refiner: CropRefiner | None = None):
+                 refiner: CropRefiner | None = None, tiles: int = 1):
+        if tiles < 1:
+            raise ValueError(f"tiles: must be at least 1, got {tiles}")
         if decode not in DECODES:
             raise ValueError(f"decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
         if decode == "refined" and refiner is None:
@@ -158,11 +160,12 @@ class AffordX:
         self.mask_threshold = mask_logit_threshold(self.meta)
         self._task_embeddings: dict[str, torch.Tensor] = {}
         # sliced inference (tiling.py): 1 sees the frame alone; n adds n x n overlapping tiles
-        self.tiles = 1
+        self.tiles = tiles
         self.tile_overlap = 0.25
 
     @staticmethod
-    def from_checkpoint(path: str | Path, device: str = "cpu", decode: str = "auto") -> "AffordX":
+    def from_checkpoint(path: str | Path, device: str = "cpu", decode: str = "auto",
+                        tiles: int = 1) -> "AffordX":
         checkpoint = load_checkpoint(path)
         net = AffordXNet(checkpoint.model)
         load_weights(net, checkpoint, path)
@@ -180,7 +183,7 @@ class AffordX:
                 embeddings = checkpoint.bank["bank.task_embeddings"].float().numpy()
         similarity = float(checkpoint.meta.get("distill", {}).get("unseen_similarity", 0.5))
         return AffordX(net, bank, checkpoint.bank_tasks, embeddings, checkpoint.prompt,
-                       similarity, resolve_device(device), checkpoint.meta, decode, refiner)
+                       similarity, resolve_device(device), checkpoint.meta, decode, refiner, tiles)
 
     def bank_task(self, task: str) -> str | None:
         """The bank whose centres ``task`` uses (None: keep the raw pronoun feature)."""

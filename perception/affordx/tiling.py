@@ -17,8 +17,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 
 from perception.affordance import Detection
+from perception.affordx.boxes import pairwise_iou
 
 EDGE_PX = 2.0  # a box this close to a tile's inner edge is cut by it
 
@@ -78,13 +80,18 @@ def to_frame(detection: Detection, tile: Tile, height: int, width: int) -> Detec
 def merge(detections: list[Detection], iou: float = 0.5) -> list[Detection]:
     """Greedy non-maximum suppression on mask IoU (box IoU where a mask is empty); ranked."""
     ranked = sorted(detections, key=lambda d: -d.score)
-    kept: list[Detection] = []
+    if not ranked:
+        return []
+    boxes = torch.tensor([d.box for d in ranked], dtype=torch.float64)
+    box_ious = pairwise_iou(boxes, boxes)[0].numpy()
+    kept: list[int] = []
     areas: list[int] = []
-    for detection in ranked:
+    for index, detection in enumerate(ranked):
         area = int(detection.mask.sum())
         duplicate = False
-        for other, other_area in zip(kept, areas):
-            box_overlap = _box_iou(detection.box, other.box)
+        for other_index, other_area in zip(kept, areas):
+            other = ranked[other_index]
+            box_overlap = float(box_ious[index, other_index])
             if box_overlap == 0.0:
                 continue  # disjoint boxes: masks cannot overlap
             if area and other_area:
@@ -96,9 +103,9 @@ def merge(detections: list[Detection], iou: float = 0.5) -> list[Detection]:
                 duplicate = True
                 break
         if not duplicate:
-            kept.append(detection)
+            kept.append(index)
             areas.append(area)
-    return kept
+    return [ranked[i] for i in kept]
 
 
 def _mask_intersection(a: Detection, b: Detection) -> int:
@@ -113,10 +120,3 @@ def _mask_intersection(a: Detection, b: Detection) -> int:
         return 0
     return int(np.logical_and(a.mask[y0:y1, x0:x1], b.mask[y0:y1, x0:x1]).sum())
 
-
-def _box_iou(a, b) -> float:
-    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    inter = ix * iy
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return inter / union if union > 0 else 0.0

@@ -65,6 +65,9 @@ class Trainer:
         self.log = log
         self.text = shared_prompt_encoder(self.model_config.max_text_len, "cpu")
         self._sampler: Sampler | None = None
+        # the adapt stage's source, read once: its refiner and record go into every save
+        self._adapt_refiner: dict[str, torch.Tensor] = {}
+        self._adapt_record: dict = {}
 
     # -- data --
 
@@ -325,6 +328,13 @@ class Trainer:
         load_weights(net, checkpoint, path)
         bank = MemoryBank.from_tensors(checkpoint.bank_tasks, checkpoint.bank,
                                        self.config.distill.bank_size, self.model_config.d_model)
+        # the source's refiner reads crops, not this network's features: it comes along
+        self._adapt_refiner = checkpoint.refiner
+        self._adapt_record = {"refiner": {**checkpoint.meta["refiner"], "carried_from": str(path)}
+                              if checkpoint.refiner else None,
+                              # the source file may be replaced later (the shipped one was
+                              # adapted in place)
+                              "sha256": _sha256(path)}
         return net.to(self.device), bank
 
     @torch.no_grad()
@@ -355,13 +365,11 @@ class Trainer:
                                 if self.config.extra_data else {}),
                              "device": str(self.device)}}
         refiner = {}
-        if stage.name == "adapt":  # the source's refiner reads crops, not this network's features
-            source = load_checkpoint(stage.init_checkpoint)
-            refiner = source.refiner
-            if refiner:
-                meta["refiner"] = {**source.meta["refiner"], "carried_from": stage.init_checkpoint}
-            # the source file may be replaced later (the shipped one is adapted in place)
-            meta["training"]["init_checkpoint_sha256"] = _sha256(Path(stage.init_checkpoint))
+        if stage.name == "adapt":
+            refiner = self._adapt_refiner
+            if self._adapt_record["refiner"]:
+                meta["refiner"] = self._adapt_record["refiner"]
+            meta["training"]["init_checkpoint_sha256"] = self._adapt_record["sha256"]
         save_checkpoint(path, Checkpoint(self.model_config, net.state_dict(), tensors, names,
                                          "noun" if stage.name == "teacher" else "pronoun", meta,
                                          refiner))
