@@ -39,6 +39,7 @@ from pydrake.systems.analysis import Simulator
 
 from perception.affordance import AffordanceBackend, Detection, above_threshold, off_the_robot
 from perception.knowledge import Task, UnknownTaskError, load_knowledge_base
+from perception.mask_completion import complete_mask
 from perception.pointcloud import depth_to_cloud
 from planning.arm_motion import ArmSegment
 from planning.decomposition import SubTask
@@ -58,7 +59,7 @@ from planning.navigation import (
     time_base_path,
     way_out,
 )
-from planning.obstacles import DepthView
+from planning.obstacles import DepthView, drop_known
 from planning.robot_model import RobotPlacement, base_limits
 from planning.scene import PlanningScene
 from planning.timing import TimingConfig, time_parametrize
@@ -80,6 +81,7 @@ from systems.manipulation import (
     rank_for_holding,
 )
 from systems.outcomes import PHASES, GoalOutcome, ObjectOutcome, SubTaskOutcome, combine
+from systems.perception_system import reads_labels
 from systems.run_directory import RunDirectory
 from systems.scenario import STOW_ARM_POSTURE, Scenario
 from systems.scene_geometry import (
@@ -99,6 +101,12 @@ from systems.station import Station
 STOW = np.array(STOW_ARM_POSTURE)
 LOOK_TILT_DEG = 28.0  # head tilt while searching: tables 1-4 m away in view
 MIN_OBJECT_POINTS = 30
+# A learned mask bleeds onto the top an object lies on: 110 of the 305 pixels of a pen's mask
+# were table (build_workspace seed 10), which widened its cloud past the pen (a 29 mm grasp
+# width) and the gripper closed beside it. A learned mask's points within this of a known
+# furniture top, wall or floor are the furniture's, not the object's (the pick scene's
+# target voxels drop the same margin).
+ON_FURNITURE_MARGIN = 0.003
 MAX_REACH = 0.62  # m, arm mount to target beyond which the base moves closer to grasp
 MATCH_RADIUS = 0.2  # m: a detection this near the target's last position is the target
 SETTLE_S = 0.2
@@ -438,7 +446,7 @@ class Executor:
         it serves too; when re-perceiving a chosen one, above ``refind_threshold``."""
         frame = self._render("head")
         rgb = frame.color[..., :3]
-        if callable(getattr(self.backend, "set_labels", None)):
+        if reads_labels(self.backend):
             self.backend.set_labels(frame.label)
         robot = self._robot_mask(frame)
         seen = self.backend.predict(rgb, task)
@@ -451,6 +459,8 @@ class Executor:
         for detection in kept:
             depth = np.where(detection.mask, frame.depth, np.inf)
             points = depth_to_cloud(depth, intrinsics).transformed(X_WC).points
+            if not reads_labels(self.backend):  # the renderer's masks stop at the object
+                points = drop_known(points, self.known, ON_FURNITURE_MARGIN)
             if len(points) < MIN_OBJECT_POINTS:
                 continue
             name, category = self._identify(frame.label, detection.mask)
@@ -640,8 +650,8 @@ class Executor:
         if X_WC is None:
             X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
         intrinsics = camera_intrinsics(self.station.camera_configs["head"])
-        mask = candidate.detection.mask
         robot = self._robot_mask(frame)
+        mask, object_points = self._object_pixels(frame, candidate, X_WC, robot)
         scene_depth = np.where(mask | robot, np.inf, frame.depth)
         scene = depth_to_cloud(scene_depth, intrinsics, stride=2).transformed(X_WC).points
         support = surface_under(self.known, candidate.centroid, below=0.4, floor=True)
@@ -649,7 +659,30 @@ class Executor:
             raise SubTaskFailure("no_support", "the target stands on no known furniture top")
         view = DepthView(frame.depth, intrinsics.fx, intrinsics.fy, intrinsics.cx,
                          intrinsics.cy, X_WC)
-        return PerceivedTarget(candidate.points, scene, X_WC[:3, 3].copy(), view, support)
+        return PerceivedTarget(object_points, scene, X_WC[:3, 3].copy(), view, support)
+
+    def _object_pixels(self, frame: CameraFrame, candidate: Candidate, X_WC: np.ndarray,
+                       robot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The target's pixels in ``frame`` and their world points off the furniture.
+
+        A backend that reads the renderer's labels has exact masks; a learned one's mask is
+        grown over the pixels that continue its object's surface (mask_completion.py), so
+        that the object's unmasked rim does not become an obstacle round it.
+        """
+        mask = candidate.detection.mask
+        if reads_labels(self.backend):
+            return mask, candidate.points
+        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
+        cloud = depth_to_cloud(frame.depth, intrinsics).transformed(X_WC)
+        grid = np.full(frame.depth.shape + (3,), np.nan)
+        grid[cloud.pixels[:, 0], cloud.pixels[:, 1]] = cloud.points
+        furniture = np.zeros(frame.depth.shape, dtype=bool)
+        for box in self.known:
+            furniture[cloud.pixels[:, 0], cloud.pixels[:, 1]] |= box.contains(
+                cloud.points, ON_FURNITURE_MARGIN)
+        mask = complete_mask(mask, grid, ~robot & ~furniture)
+        points = grid[mask & ~robot & ~furniture]
+        return mask, points[np.all(np.isfinite(points), axis=1)]
 
     # ------------------------------------------------------------------ the goal
     def run(self, subtasks: list[str | SubTask]) -> GoalOutcome:

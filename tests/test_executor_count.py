@@ -242,3 +242,44 @@ def test_drink_water_brings_two_objects_end_to_end(tmp_path):
     assert overlays and all((tmp_path / "run" / name).is_file() for name in overlays)
     page = write_report(tmp_path / "run").read_text()
     assert page.count("<figcaption>event perception") == len(overlays)
+
+
+# ----------------------------------------------------------------------------- target view
+def test_a_learned_mask_on_part_of_the_mug_grows_over_it_but_not_onto_the_table(tmp_path):
+    """A learned backend's mask covering the mug's left half and a strip of the table beside
+    it (as Afford-X's masks do): the target's pixels become the whole mug, its points none of
+    the table's. A label-reading backend's mask is taken as it is."""
+    from types import SimpleNamespace
+
+    from perception.affordance import Detection
+    from systems.executor import Candidate
+    from systems.scene_geometry import surface_under
+
+    executor, run = _executor(tmp_path)
+    frame = executor._render("head")
+    labels = executor.station.labels
+    (mug,) = [k for k, info in labels.items() if info.name == "mug_1"]
+    tables = [k for k, info in labels.items() if info.kind == "furniture"]
+    truth = frame.label == mug
+    rows, cols = np.nonzero(truth)
+    half = truth & (np.arange(truth.shape[1])[None, :] <= np.median(cols))
+    table = np.isin(frame.label, tables)
+    strip = np.zeros_like(truth)
+    strip[rows.max() + 1:rows.max() + 4, cols.min():cols.max() + 1] = True
+    mask = half | (strip & table)
+    assert (strip & table).any() and half.sum() < 0.6 * truth.sum()
+    X_WC = executor.station.camera_pose("head", executor._plant_context()).GetAsMatrix4()
+    candidate = Candidate(Detection((0, 0, 1, 1), mask, 0.9), np.zeros(3), np.zeros((0, 3)),
+                          "mug_1", "mug", frame=frame, X_WC=X_WC)
+    robot = executor._robot_mask(frame)
+    as_given, _ = executor._object_pixels(frame, candidate, X_WC, robot)
+    assert as_given is mask  # the oracle's masks are the renderer's own
+    executor.backend = SimpleNamespace(name="learned", predict=lambda rgb, task: [])
+    grown, points = executor._object_pixels(frame, candidate, X_WC, robot)
+    # the outer wall in full; the inside, seen over the rim across a depth edge, stays as
+    # masked (it lies within the mug's hull, which the pick scene keeps clear anyway)
+    assert (grown & truth).sum() >= 0.9 * truth.sum()
+    assert not (grown & ~truth & ~mask).any()  # grew over nothing but the mug
+    table_top = surface_under(executor.known, np.median(points, axis=0), below=0.4).top
+    assert len(points) and points[:, 2].min() > table_top + 0.002  # no table points
+    run.close()
