@@ -13,6 +13,12 @@ base's rank for the frame's task), another object, or furniture, wall or floor. 
 binned by the camera's distance to the detection (median depth under its mask). Also counted:
 frames with no detection at the threshold although a serving object shows at least 100 px.
 
+For each top detection on an object it also reports how much of that object's pixels the
+mask covers, as the model gives it and as the executor mends it for the pick
+(``perception/mask_completion.py``: grown from its largest depth-continuous surface, off
+furniture, walls, floor and the robot, judged here by the labels), and how many pixels of
+anything else but furniture the growth added.
+
 This is the executor's decision problem with the driving taken out, so changes to the model
 can be compared on identical frames. The frames come from whatever runs you point it at; do
 not tune on the runs you report.
@@ -50,16 +56,39 @@ def _trials(root: Path) -> list[Path]:
     return trials
 
 
+def _head_intrinsics(trial: Path):
+    from systems import load_scenario
+    from systems.cameras import camera_intrinsics
+
+    return camera_intrinsics(load_scenario(trial / "scenario.yaml").cameras["head"])
+
+
+def _organised_points(depth, intrinsics):
+    """H x W x 3 camera-frame points (NaN without a return)."""
+    import numpy as np
+
+    from perception.pointcloud import depth_to_cloud
+
+    cloud = depth_to_cloud(depth, intrinsics)
+    grid = np.full(depth.shape + (3,), np.nan)
+    grid[cloud.pixels[:, 0], cloud.pixels[:, 1]] = cloud.points
+    return grid
+
+
 def judge(model, trials: list[Path], every: int, threshold: float, kb) -> dict:
     import numpy as np
 
     from perception.affordance import off_the_robot
+    from perception.mask_completion import complete_mask
 
     bands: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
     totals = collections.Counter()
+    coverage: dict[str, list[float]] = {"as given": [], "mended": [], "added elsewhere px": []}
     for trial in trials:
         labels = {int(k): v for k, v in json.loads((trial / "labels.json").read_text()).items()}
         robot_ids = [k for k, v in labels.items() if v["kind"] == "robot"]
+        fixed_ids = [k for k, v in labels.items() if v["kind"] in ("furniture", "room")]
+        intrinsics = _head_intrinsics(trial)
         tasks = {}
         for line in (trial / "events.jsonl").read_text().splitlines():
             event = json.loads(line)
@@ -93,7 +122,17 @@ def judge(model, trials: list[Path], every: int, threshold: float, kb) -> dict:
             else:
                 outcome = OUTCOMES[1]
             bands[_band(float(np.median(data["depth"][top.mask])))][outcome] += 1
-    return {"totals": dict(totals), "bands": {k: dict(v) for k, v in bands.items()}}
+            if info["kind"] == "object":
+                truth = label == int(ids[np.argmax(counts)])
+                fixed = np.isin(label, fixed_ids) | np.isin(label, robot_ids)
+                mended = complete_mask(top.mask, _organised_points(data["depth"], intrinsics),
+                                       ~fixed)
+                coverage["as given"].append(float((top.mask & truth).sum() / truth.sum()))
+                coverage["mended"].append(float((mended & truth).sum() / truth.sum()))
+                coverage["added elsewhere px"].append(int((mended & ~truth & ~fixed
+                                                           & ~top.mask).sum()))
+    return {"totals": dict(totals), "bands": {k: dict(v) for k, v in bands.items()},
+            "mask_coverage": coverage}
 
 
 def main() -> None:
@@ -130,6 +169,21 @@ def main() -> None:
     console.print(table)
     for key, value in result["totals"].items():
         console.print(f"{key}: {value}")
+    import numpy as np
+
+    shares = result["mask_coverage"]
+    masks = Table(title=f"share of its object's pixels under the top detection's mask "
+                        f"({len(shares['as given'])} detections on an object)")
+    for column in ("mask", "median", "10th percentile", "under 80 %",
+                   "grew onto anything else (largest, px)"):
+        masks.add_column(column, justify="right" if column != "mask" else "left")
+    for name in ("as given", "mended"):
+        values = np.array(shares[name]) if shares[name] else np.zeros(1)
+        grew = [n for n in shares["added elsewhere px"] if n > 0]
+        added = f"{len(grew)} ({max(grew, default=0)})" if name == "mended" else "-"
+        masks.add_row(name, f"{np.median(values):.2f}", f"{np.percentile(values, 10):.2f}",
+                      f"{np.mean(values < 0.8):.0%}", added)
+    console.print(masks)
     if args.json:
         args.json.write_text(json.dumps(result, indent=1) + "\n")
 
