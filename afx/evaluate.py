@@ -31,6 +31,7 @@ def evaluate(
     prompt: str = typer.Option("pronoun", "--prompt", help="pronoun (the task as written) or noun (the category of the image's positives named, as a teacher is trained)."),
     decode: str = typer.Option("auto", "--decode", help="Afford-X's output head: auto (refined when the checkpoint has the crop refiner, else dense), refined (the refiner's second look at the dense proposals), dense (the encoder's proposals) or queries (the decoder's, as in the paper)."),
     tiles: int = typer.Option(1, "--tiles", min=1, max=4, help="Afford-X sliced inference: 1 sees each image whole; N adds N x N overlapping tiles at the network's resolution (small objects; N*N+1 passes per image)."),
+    unseen_neighbours: int = typer.Option(None, "--unseen-neighbours", min=0, help="Afford-X's refiner reads an unseen task as the weighted mean of its N nearest seen tasks' embeddings (default 5; 0: the task's own embedding)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or table."),
 ) -> None:
     """Run a backend on every image of a split with the image's task and score it per task.
@@ -43,7 +44,8 @@ def evaluate(
 
     try:
         eval_set = load_eval_set(data, split, limit, protocol)
-        model = load_backend(backend, checkpoint, eval_set.knowledge_base, decode, tiles)
+        model = load_backend(backend, checkpoint, eval_set.knowledge_base, decode, tiles,
+                             unseen_neighbours)
     except EvaluationError as error:
         fail(str(error))
     console = Console(stderr=True, quiet=quiet)
@@ -60,6 +62,7 @@ def evaluate(
     report = {"backend": backend, "checkpoint": str(checkpoint) if backend == "affordx" else None,
               "decode": getattr(model, "decode", None) if backend == "affordx" else None,
               "tiles": tiles if backend == "affordx" else None,
+              "unseen_neighbours": getattr(model, "unseen_neighbours", None),
               "data": str(data), **report}
     write_json(json_out, report)
     if predictions is not None:

@@ -165,3 +165,29 @@ def test_incompatible_metadata_is_one_line(tiny_checkpoint: Path, tmp_path: Path
     with pytest.raises(CheckpointError, match=message) as info:
         AffordX.from_checkpoint(tmp_path / "x.json")
     assert "\n" not in str(info.value) and "x." in str(info.value)
+
+
+def test_an_unseen_task_reads_as_the_weighted_mean_of_its_nearest_seen_tasks(tiny_checkpoint: Path) -> None:
+    model = AffordX.from_checkpoint(tiny_checkpoint, unseen_neighbours=2)
+    seen = np.eye(3, 384, dtype=np.float32)  # three seen tasks, orthogonal embeddings
+    model.task_embeddings = seen
+    model.bank_tasks = ["a with something", "b with something", "c with something"]
+    model.bank.centres = {t: torch.zeros(2, TINY.d_model) for t in model.bank_tasks}
+    own = np.zeros(384, np.float32)
+    own[:3] = [0.9, 0.4, 0.1]
+    own /= np.linalg.norm(own)
+    mixed = model.seen_neighbourhood("d with something", own)
+    similarity = own[:3]
+    weights = np.exp((similarity[:2] - similarity[0]) / model.unseen_temperature)
+    expected = np.zeros(384)
+    expected[:2] = weights / np.linalg.norm(weights)  # the third is not among the two nearest
+    np.testing.assert_allclose(mixed, expected, atol=1e-6)
+    assert model.seen_neighbourhood("a with something", own) is own  # a seen task keeps its own
+    # a checkpoint that records its refiner's tasks: those are the seen ones, bank or not
+    model.refiner_tasks = {"d with something"}
+    assert model.seen_neighbourhood("d with something", own) is own
+    np.testing.assert_allclose(model.seen_neighbourhood("e with something", own), expected, atol=1e-6)
+    model.unseen_neighbours = 0
+    assert model.seen_neighbourhood("d with something", own) is own
+    with pytest.raises(ValueError, match="unseen_neighbours: must be 0 or more"):
+        AffordX.from_checkpoint(tiny_checkpoint, unseen_neighbours=-1)

@@ -303,9 +303,11 @@ def test_cli_evaluates_a_checkpoint(dataset: Path, random_checkpoint: Path, tmp_
     tiled = tmp_path / "tiled.json"
     result = CliRunner().invoke(app, ["evaluate", "--checkpoint", str(random_checkpoint), "--data",
                                       str(dataset), "--json", str(tiled), "--limit", "2", "--tiles", "2",
-                                      "-q"])
+                                      "--unseen-neighbours", "0", "-q"])
     assert result.exit_code == 0, result.output
-    assert json.loads(tiled.read_text())["tiles"] == 2
+    tiled_figures = json.loads(tiled.read_text())
+    assert tiled_figures["tiles"] == 2 and tiled_figures["unseen_neighbours"] == 0
+    assert figures["unseen_neighbours"] == 5  # the default
     broken = tmp_path / "broken.safetensors"
     broken.write_bytes(b"not a checkpoint")
     (tmp_path / "broken.json").write_text("{}")

@@ -97,6 +97,9 @@ def test_the_refine_stage_adds_a_crop_refiner_that_inference_uses(smoke: Path, t
     assert [r["step"] for r in rows] == [1, 2, 3] and all(np.isfinite(r["total"]) for r in rows)
     meta = json.loads((out / "final.json").read_text())
     assert meta["stage"] == "refine" and meta["refiner"]["config"]["side"] == 64
+    from perception.knowledge import load_knowledge_base
+
+    assert meta["refiner"]["tasks"] == list(load_knowledge_base().task_names("seen"))
     training = meta["refiner"]["training"]
     assert training["images"] == 3 and training["extra_images"] == 2 and training["crops"] > 5
     assert training["extra_data"] == str(smoke)

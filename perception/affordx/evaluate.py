@@ -136,9 +136,11 @@ def load_eval_set(root: Path, split: str = "test", limit: int | None = None,
 
 
 def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBase,
-                 decode: str = "auto", tiles: int = 1) -> AffordanceBackend:
+                 decode: str = "auto", tiles: int = 1,
+                 unseen_neighbours: int | None = None) -> AffordanceBackend:
     """The backend to evaluate: the learned model from a checkpoint (``tiles`` x ``tiles``
-    sliced inference beside the whole image when above 1), or the annotation oracle."""
+    sliced inference beside the whole image when above 1; ``unseen_neighbours`` seen tasks
+    give an unseen task its refiner input, None for the default), or the annotation oracle."""
     if name == "oracle":
         return AnnotationOracle(knowledge_base)
     if name != "affordx":
@@ -149,15 +151,17 @@ def load_backend(name: str, checkpoint: Path | None, knowledge_base: KnowledgeBa
     if not (checkpoint.is_file() or checkpoint.with_suffix(".safetensors").is_file()):
         raise EvaluationError(f"{checkpoint}: no such checkpoint file")
     from perception.affordx import AffordX, CheckpointError
-    from perception.affordx.inference import DECODES
+    from perception.affordx.inference import DECODES, UNSEEN_NEIGHBOURS
 
     if decode not in DECODES:
         raise EvaluationError(f"--decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
     try:
-        return AffordX.from_checkpoint(Path(checkpoint), decode=decode, tiles=tiles)
+        return AffordX.from_checkpoint(
+            Path(checkpoint), decode=decode, tiles=tiles,
+            unseen_neighbours=UNSEEN_NEIGHBOURS if unseen_neighbours is None else unseen_neighbours)
     except CheckpointError as error:
         raise EvaluationError(str(error)) from None
-    except ValueError as error:  # a head the checkpoint lacks, or tiles below 1
+    except ValueError as error:  # a head the checkpoint lacks, tiles below 1, ...
         raise EvaluationError(f"--{error}") from None
 
 

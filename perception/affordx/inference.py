@@ -7,7 +7,8 @@ and returns ranked :class:`Detection` objects in the input image's pixels.
 Which memory-bank centres a task uses: its own bank when the task was seen in distillation;
 for any other task the bank of the seen task whose sentence embedding is most similar, if
 that cosine similarity is at least ``unseen_similarity`` (0.5 by default); otherwise the raw
-pronoun feature is kept.
+pronoun feature is kept. The crop refiner reads the task as a sentence embedding; for an unseen
+task that is the weighted mean of its nearest seen tasks' (``seen_neighbourhood``).
 
 Which head the detections come from (``decode``): ``"refined"`` (the default, ``"auto"``, for a
 checkpoint with a crop refiner: ``refiner.py``) re-sees the best dense proposals by objectness
@@ -45,6 +46,11 @@ from perception.affordx.tiling import cut_by_inner_edge, merge, tile_windows, to
 from perception.knowledge.model import normalize_task
 
 SCORE_FLOOR = 0.05
+# The refiner's text input for an unseen task: the softmax(cosine / temperature)-weighted mean
+# of its nearest seen tasks' embeddings (AffordX.seen_neighbourhood). Set before the one
+# measurement on SimAff's test split, the only data with unseen tasks (docs/affordx.md).
+UNSEEN_NEIGHBOURS = 5
+UNSEEN_TEMPERATURE = 0.1
 DECODES = ("auto", "refined", "dense", "queries")  # auto: refined when the checkpoint has a refiner, else dense
 DENSE_NMS_IOU = 0.5
 MASK_QUERY_IOU = 0.5  # a dense detection borrows a query's mask when their boxes overlap this much
@@ -133,9 +139,12 @@ class AffordX:
     def __init__(self, net: AffordXNet, bank: MemoryBank, bank_tasks: list[str],
                  task_embeddings: np.ndarray | None, prompt: str, unseen_similarity: float,
                  device: torch.device, meta: dict | None = None, decode: str = "auto",
-                 refiner: CropRefiner | None = None, tiles: int = 1):
+                 refiner: CropRefiner | None = None, tiles: int = 1,
+                 unseen_neighbours: int = UNSEEN_NEIGHBOURS):
         if tiles < 1:
             raise ValueError(f"tiles: must be at least 1, got {tiles}")
+        if unseen_neighbours < 0:
+            raise ValueError(f"unseen_neighbours: must be 0 or more, got {unseen_neighbours}")
         if decode not in DECODES:
             raise ValueError(f"decode: unknown head {decode!r} (known: {', '.join(DECODES)})")
         if decode == "refined" and refiner is None:
@@ -159,13 +168,19 @@ class AffordX:
         self._bank_for: dict[str, str | None] = {}
         self.mask_threshold = mask_logit_threshold(self.meta)
         self._task_embeddings: dict[str, torch.Tensor] = {}
+        # the refiner's text input for an unseen task (seen_neighbourhood)
+        self.unseen_neighbours = unseen_neighbours
+        self.unseen_temperature = UNSEEN_TEMPERATURE
+        # the tasks the refiner's affordance head learnt (older checkpoints: the bank's)
+        self.refiner_tasks = {normalize_task(t) for t in
+                              self.meta.get("refiner", {}).get("tasks", [])}
         # sliced inference (tiling.py): 1 sees the frame alone; n adds n x n overlapping tiles
         self.tiles = tiles
         self.tile_overlap = 0.25
 
     @staticmethod
     def from_checkpoint(path: str | Path, device: str = "cpu", decode: str = "auto",
-                        tiles: int = 1) -> "AffordX":
+                        tiles: int = 1, unseen_neighbours: int = UNSEEN_NEIGHBOURS) -> "AffordX":
         checkpoint = load_checkpoint(path)
         net = AffordXNet(checkpoint.model)
         load_weights(net, checkpoint, path)
@@ -183,7 +198,8 @@ class AffordX:
                 embeddings = checkpoint.bank["bank.task_embeddings"].float().numpy()
         similarity = float(checkpoint.meta.get("distill", {}).get("unseen_similarity", 0.5))
         return AffordX(net, bank, checkpoint.bank_tasks, embeddings, checkpoint.prompt,
-                       similarity, resolve_device(device), checkpoint.meta, decode, refiner, tiles)
+                       similarity, resolve_device(device), checkpoint.meta, decode, refiner, tiles,
+                       unseen_neighbours)
 
     def bank_task(self, task: str) -> str | None:
         """The bank whose centres ``task`` uses (None: keep the raw pronoun feature)."""
@@ -285,12 +301,34 @@ class AffordX:
         return boxes
 
     def task_embedding(self, task: str) -> torch.Tensor:
-        """The refiner's text input: the MiniLM sentence embedding of the pronoun prompt."""
+        """The refiner's text input: the MiniLM sentence embedding of the pronoun prompt, or
+        for an unseen task that of its seen neighbourhood (``seen_neighbourhood``)."""
         key = " ".join(task.split())
         if key not in self._task_embeddings:
-            self._task_embeddings[key] = torch.from_numpy(
-                self.text.sentence_embeddings([pronoun_prompt(key).text])[0])
+            own = self.text.sentence_embeddings([pronoun_prompt(key).text])[0]
+            self._task_embeddings[key] = torch.from_numpy(self.seen_neighbourhood(key, own))
         return self._task_embeddings[key]
+
+    def seen_neighbourhood(self, task: str, own: np.ndarray) -> np.ndarray:
+        """A unit embedding for ``task`` on the seen tasks' side of MiniLM's space.
+
+        The refiner's text gate learnt the seen tasks' embeddings only; an unseen task's own
+        embedding falls between them and its affordance scores sag (a mug under "drink coffee
+        with something" scored 0.33-0.45 where "drink water" gave it 0.75-0.84). So an unseen task
+        is given the mean of the embeddings of its ``unseen_neighbours`` most similar bank
+        tasks, weighted by softmax(cosine / ``unseen_temperature``). The tasks the refiner was
+        trained on (``refiner.tasks`` in the checkpoint's record; the bank's tasks where a
+        checkpoint has none), and every task when ``unseen_neighbours`` is 0, keep their own.
+        """
+        key = normalize_task(task)
+        seen = key in self.refiner_tasks if self.refiner_tasks else key in self.bank.centres
+        if self.unseen_neighbours < 1 or self.task_embeddings is None or seen:
+            return own
+        similarity = self.task_embeddings @ own
+        nearest = np.argsort(-similarity)[: self.unseen_neighbours]
+        weights = np.exp((similarity[nearest] - similarity[nearest[0]]) / self.unseen_temperature)
+        mean = (weights / weights.sum()) @ self.task_embeddings[nearest]
+        return (mean / np.linalg.norm(mean)).astype(own.dtype)
 
     def _refined_detections(self, out: dict, i: int, rgb: np.ndarray, task: str) -> list[Detection]:
         size = rgb.shape[:2]

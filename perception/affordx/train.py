@@ -241,6 +241,9 @@ class Trainer:
         checkpoint.refiner = refiner.state_dict()
         checkpoint.meta["refiner"] = {
             "config": dataclasses.asdict(refine.crop),
+            # the tasks its affordance head learnt (an unseen task's text input is built from
+            # them at inference: AffordX.seen_neighbourhood)
+            "tasks": list(table.tasks),
             "training": {"source": str(source), "images": len(records), "crops": len(crops),
                          **({"extra_data": refine.extra_data, "extra_dataset_seed": _dataset_seed(extra),
                              "extra_images": len(sources[1][1])} if extra is not None else {}),
