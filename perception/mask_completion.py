@@ -75,6 +75,18 @@ def largest_surface(mask: np.ndarray, links: list[np.ndarray]) -> np.ndarray:
     return out
 
 
+def growth_window(mask: np.ndarray, config: MaskCompletionConfig = MaskCompletionConfig()
+                  ) -> tuple[tuple[int, int], tuple[int, int]]:
+    """((row start, stop), (column start, stop)): the pixels a growth from ``mask`` can reach
+    (its bounding box and ``max_rings`` round it), so callers need points only there."""
+    rows, cols = np.nonzero(mask)
+    if not len(rows):
+        return (0, 0), (0, 0)
+    margin = config.max_rings + 1
+    return ((max(int(rows.min()) - margin, 0), min(int(rows.max()) + margin + 1, mask.shape[0])),
+            (max(int(cols.min()) - margin, 0), min(int(cols.max()) + margin + 1, mask.shape[1])))
+
+
 def complete_mask(mask: np.ndarray, points: np.ndarray, eligible: np.ndarray,
                   config: MaskCompletionConfig = MaskCompletionConfig()) -> np.ndarray:
     """The mask, and its largest surface grown over ``eligible`` pixels that continue it.
@@ -91,10 +103,7 @@ def complete_mask(mask: np.ndarray, points: np.ndarray, eligible: np.ndarray,
     seed_all = mask & valid_all
     if not seed_all.any():
         return mask.copy()
-    rows, cols = np.nonzero(seed_all)
-    margin = config.max_rings + 1
-    r0, r1 = max(rows.min() - margin, 0), min(rows.max() + margin + 1, mask.shape[0])
-    c0, c1 = max(cols.min() - margin, 0), min(cols.max() + margin + 1, mask.shape[1])
+    (r0, r1), (c0, c1) = growth_window(seed_all, config)
     P = points[r0:r1, c0:c1]
     valid = valid_all[r0:r1, c0:c1]
     links = surface_links(P, valid, config.step)

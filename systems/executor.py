@@ -39,7 +39,7 @@ from pydrake.systems.analysis import Simulator
 
 from perception.affordance import AffordanceBackend, Detection, above_threshold, off_the_robot
 from perception.knowledge import Task, UnknownTaskError, load_knowledge_base
-from perception.mask_completion import complete_mask
+from perception.mask_completion import complete_mask, growth_window
 from perception.pointcloud import depth_to_cloud
 from planning.arm_motion import ArmSegment
 from planning.decomposition import SubTask
@@ -673,7 +673,10 @@ class Executor:
         if reads_labels(self.backend):
             return mask, candidate.points
         intrinsics = camera_intrinsics(self.station.camera_configs["head"])
-        cloud = depth_to_cloud(frame.depth, intrinsics).transformed(X_WC)
+        (r0, r1), (c0, c1) = growth_window(mask)  # only these pixels can join
+        window = np.full(frame.depth.shape, np.inf)
+        window[r0:r1, c0:c1] = frame.depth[r0:r1, c0:c1]
+        cloud = depth_to_cloud(window, intrinsics).transformed(X_WC)
         grid = np.full(frame.depth.shape + (3,), np.nan)
         grid[cloud.pixels[:, 0], cloud.pixels[:, 1]] = cloud.points
         furniture = np.zeros(frame.depth.shape, dtype=bool)

@@ -167,7 +167,7 @@ class AffordX:
         self.text = shared_prompt_encoder(self.config.max_text_len, str(device))
         self._bank_for: dict[str, str | None] = {}
         self.mask_threshold = mask_logit_threshold(self.meta)
-        self._task_embeddings: dict[str, torch.Tensor] = {}
+        self._task_embeddings: dict[tuple[str, int, float], torch.Tensor] = {}
         # the refiner's text input for an unseen task (seen_neighbourhood)
         self.unseen_neighbours = unseen_neighbours
         self.unseen_temperature = UNSEEN_TEMPERATURE
@@ -303,10 +303,11 @@ class AffordX:
     def task_embedding(self, task: str) -> torch.Tensor:
         """The refiner's text input: the MiniLM sentence embedding of the pronoun prompt, or
         for an unseen task that of its seen neighbourhood (``seen_neighbourhood``)."""
-        key = " ".join(task.split())
+        text = " ".join(task.split())
+        key = (text, self.unseen_neighbours, self.unseen_temperature)  # both may be changed
         if key not in self._task_embeddings:
-            own = self.text.sentence_embeddings([pronoun_prompt(key).text])[0]
-            self._task_embeddings[key] = torch.from_numpy(self.seen_neighbourhood(key, own))
+            own = self.text.sentence_embeddings([pronoun_prompt(text).text])[0]
+            self._task_embeddings[key] = torch.from_numpy(self.seen_neighbourhood(text, own))
         return self._task_embeddings[key]
 
     def seen_neighbourhood(self, task: str, own: np.ndarray) -> np.ndarray:
