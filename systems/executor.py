@@ -10,7 +10,8 @@ paper's four phases):
    on the spot (bounded views) and looks again;
 2. *viewpoint*: the chosen mask's depth gives the target's position; the base drives (A* on
    the occupancy grid, TOPPRA-timed) to a standoff pose ``d_view`` from it, the head tilts at
-   it, and the camera looks again; the mask splits the RGB-D cloud into object and scene;
+   it, and the camera looks again; the mask (a learned one first mended with depth:
+   ``_object_pixels``) splits the RGB-D cloud into object and scene;
 3. *grasp planning* on the object cloud against the scene cloud and the furniture;
 4. *motion*: approach, descend, close, lift, carry posture, drive to the goal furniture, a
    free place point on its top (clear of what was placed before and of what the camera sees
