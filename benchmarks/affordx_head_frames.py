@@ -63,23 +63,12 @@ def _head_intrinsics(trial: Path):
     return camera_intrinsics(load_scenario(trial / "scenario.yaml").cameras["head"])
 
 
-def _organised_points(depth, intrinsics):
-    """H x W x 3 camera-frame points (NaN without a return)."""
-    import numpy as np
-
-    from perception.pointcloud import depth_to_cloud
-
-    cloud = depth_to_cloud(depth, intrinsics)
-    grid = np.full(depth.shape + (3,), np.nan)
-    grid[cloud.pixels[:, 0], cloud.pixels[:, 1]] = cloud.points
-    return grid
-
-
 def judge(model, trials: list[Path], every: int, threshold: float, kb) -> dict:
     import numpy as np
 
     from perception.affordance import off_the_robot
     from perception.mask_completion import complete_mask
+    from perception.pointcloud import depth_to_cloud
 
     bands: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
     totals = collections.Counter()
@@ -125,8 +114,8 @@ def judge(model, trials: list[Path], every: int, threshold: float, kb) -> dict:
             if info["kind"] == "object":
                 truth = label == int(ids[np.argmax(counts)])
                 fixed = np.isin(label, fixed_ids) | np.isin(label, robot_ids)
-                mended = complete_mask(top.mask, _organised_points(data["depth"], intrinsics),
-                                       ~fixed)
+                points = depth_to_cloud(data["depth"], intrinsics).as_image(*label.shape)
+                mended = complete_mask(top.mask, points, ~fixed)
                 coverage["as given"].append(float((top.mask & truth).sum() / truth.sum()))
                 coverage["mended"].append(float((mended & truth).sum() / truth.sum()))
                 coverage["added elsewhere px"].append(int((mended & ~truth & ~fixed

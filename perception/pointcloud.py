@@ -58,6 +58,15 @@ class PointCloud:
             None if self.pixels is None else self.pixels[keep],
         )
 
+    def as_image(self, height: int, width: int) -> np.ndarray:
+        """H x W x 3: each point at the pixel it came from, NaN at pixels without one (the
+        organised form that per-pixel neighbourhood work, such as mask growing, needs)."""
+        if self.pixels is None:
+            raise ValueError("the cloud has no source pixels; deproject it with depth_to_cloud")
+        image = np.full((height, width, 3), np.nan)
+        image[self.pixels[:, 0], self.pixels[:, 1]] = self.points
+        return image
+
     def transformed(self, X_AB: np.ndarray) -> "PointCloud":
         """The cloud expressed in frame A, given the 4x4 pose of its frame B in A."""
         return PointCloud(transform_points(X_AB, self.points), self.colors, self.pixels)

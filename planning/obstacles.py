@@ -85,12 +85,17 @@ def boxes_overlap(c1: np.ndarray, R1: np.ndarray, h1: np.ndarray,
     return True
 
 
+def inside_known(points: np.ndarray, known: Sequence[ObstacleBox], margin: float) -> np.ndarray:
+    """Mask of the points inside some known box grown by ``margin``."""
+    inside = np.zeros(len(points), dtype=bool)
+    for box in known:
+        inside |= box.contains(points, margin)
+    return inside
+
+
 def drop_known(points: np.ndarray, known: Sequence[ObstacleBox], margin: float) -> np.ndarray:
     """The points not inside any known box grown by ``margin``."""
-    keep = np.ones(len(points), dtype=bool)
-    for box in known:
-        keep &= ~box.contains(points, margin)
-    return points[keep]
+    return points[~inside_known(points, known, margin)]
 
 
 def support_height(xy: np.ndarray, z: np.ndarray, known: Sequence[ObstacleBox],

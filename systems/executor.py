@@ -60,7 +60,7 @@ from planning.navigation import (
     time_base_path,
     way_out,
 )
-from planning.obstacles import DepthView, drop_known
+from planning.obstacles import DepthView, drop_known, inside_known
 from planning.robot_model import RobotPlacement, base_limits
 from planning.scene import PlanningScene
 from planning.timing import TimingConfig, time_parametrize
@@ -457,10 +457,11 @@ class Executor:
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
         intrinsics = camera_intrinsics(self.station.camera_configs["head"])
         candidates = []
+        learned_masks = not reads_labels(self.backend)  # the renderer's stop at the object
         for detection in kept:
             depth = np.where(detection.mask, frame.depth, np.inf)
             points = depth_to_cloud(depth, intrinsics).transformed(X_WC).points
-            if not reads_labels(self.backend):  # the renderer's masks stop at the object
+            if learned_masks:
                 points = drop_known(points, self.known, ON_FURNITURE_MARGIN)
             if len(points) < MIN_OBJECT_POINTS:
                 continue
@@ -678,12 +679,10 @@ class Executor:
         window = np.full(frame.depth.shape, np.inf)
         window[r0:r1, c0:c1] = frame.depth[r0:r1, c0:c1]
         cloud = depth_to_cloud(window, intrinsics).transformed(X_WC)
-        grid = np.full(frame.depth.shape + (3,), np.nan)
-        grid[cloud.pixels[:, 0], cloud.pixels[:, 1]] = cloud.points
+        grid = cloud.as_image(*frame.depth.shape)
         furniture = np.zeros(frame.depth.shape, dtype=bool)
-        for box in self.known:
-            furniture[cloud.pixels[:, 0], cloud.pixels[:, 1]] |= box.contains(
-                cloud.points, ON_FURNITURE_MARGIN)
+        furniture[cloud.pixels[:, 0], cloud.pixels[:, 1]] = inside_known(
+            cloud.points, self.known, ON_FURNITURE_MARGIN)
         mask = complete_mask(mask, grid, ~robot & ~furniture)
         points = grid[mask & ~robot & ~furniture]
         return mask, points[np.all(np.isfinite(points), axis=1)]

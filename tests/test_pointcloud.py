@@ -31,6 +31,9 @@ def test_deprojection_of_a_synthetic_plane() -> None:
     centre = cloud.points[(cloud.pixels[:, 0] == 14) & (cloud.pixels[:, 1] == 19)][0]
     np.testing.assert_allclose(centre, [-0.5 * 2 / 50, -0.5 * 2 / 50, 2.0])
     assert len(depth_to_cloud(depth, k, max_range=1.5)) == 0
+    image = cloud.as_image(30, 40)  # the organised form: points back at their pixels
+    assert image.shape == (30, 40, 3) and np.isnan(image[0, 0]).all()
+    np.testing.assert_allclose(image[14, 19], centre)
 
 
 def test_rendered_depth_deprojects_onto_the_table_top() -> None:
