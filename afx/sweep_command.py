@@ -103,3 +103,11 @@ def _print_rates(console: Console, out: Path) -> None:
             "—" if rates[f"{s}_rate"] is None else f"{100 * rates[f'{s}_rate']:.0f}%"
             for s in STEPS))
     console.print(table)
+    subtasks = data.get("by_subtask", {})
+    if any(len(tasks) > 1 for tasks in subtasks.values()):  # a trial of several sub-tasks
+        table = Table("method", "sub-task", "n", *STEPS, box=None, title="per sub-task")
+        for name, tasks in subtasks.items():
+            for task, rates in tasks.items():
+                table.add_row(name, task, str(rates["subtasks"]), *(
+                    f"{100 * rates[f'{s}_rate']:.0f}%" for s in STEPS))
+        console.print(table)

@@ -125,6 +125,36 @@ def rates(rows: Iterable[TrialRow]) -> Rates:
     return out
 
 
+@dataclass
+class SubTaskRates:
+    """Cumulative step success over sub-tasks (not trials): what a per-sub-task target, such
+    as "every sub-task in 70 % of seeds", is read from. Trials without sub-task records are
+    not in it (the trial tables count them)."""
+
+    subtasks: int = 0
+    passed: dict[str, int] = field(default_factory=lambda: {s: 0 for s in STEPS})
+
+    def rate(self, step: str) -> float | None:
+        return self.passed[step] / self.subtasks if self.subtasks else None
+
+    def to_json(self) -> dict[str, Any]:
+        return {"subtasks": self.subtasks, **{f"{s}_passed": self.passed[s] for s in STEPS},
+                **{f"{s}_rate": self.rate(s) for s in STEPS}}
+
+
+def subtask_rates(rows: Iterable[TrialRow], axis: str = "") -> dict[tuple[str, str], SubTaskRates]:
+    """Rates per (the row's ``axis`` label, or "" without one; sub-task), in first-seen order."""
+    out: dict[tuple[str, str], SubTaskRates] = {}
+    for row in rows:
+        for subtask in row.subtasks:
+            entry = out.setdefault((row.labels.get(axis, "") if axis else "", subtask.task),
+                                   SubTaskRates())
+            entry.subtasks += 1
+            for step, ok in cumulative(subtask).items():
+                entry.passed[step] += ok
+    return out
+
+
 def grouped(rows: list[TrialRow], *axes: str) -> dict[tuple[str, ...], Rates]:
     """Rates per combination of the given axes' values, in first-seen order."""
     groups: dict[tuple[str, ...], list[TrialRow]] = defaultdict(list)
@@ -175,9 +205,18 @@ def summary(axes: list[str], rows: list[TrialRow], stale: int = 0) -> dict[str, 
         "overall": rates(rows).to_json(),
         "by_axis": {axis: {key[0]: r.to_json() for key, r in grouped(rows, axis).items()}
                     for axis in axes},
+        "by_subtask": _by_subtask_json(rows, "method" if "method" in axes else ""),
         "phase_times_s": phase_times(rows),
         "goal_success": sum(bool(r.goal and r.goal.success) for r in rows),
     }
+
+
+def _by_subtask_json(rows: list[TrialRow], axis: str) -> dict[str, dict[str, Any]]:
+    """{method (or "all trials"): {sub-task: its SubTaskRates as JSON}}."""
+    out: dict[str, dict[str, Any]] = {}
+    for (group, task), entry in subtask_rates(rows, axis).items():
+        out.setdefault(group or "all trials", {})[task] = entry.to_json()
+    return out
 
 
 def _write_csv(path: Path, records: list[dict[str, Any]]) -> Path:

@@ -12,7 +12,8 @@ import html
 from pathlib import Path
 
 from evaluation.aggregate import (
-    Rates, TrialRow, grouped, is_sweep_dir, phase_times, rates, rows_from_sweep, write_summaries,
+    Rates, TrialRow, grouped, is_sweep_dir, phase_times, rates, rows_from_sweep, subtask_rates,
+    write_summaries,
 )
 from evaluation.report_charts import phase_bars, step_bars
 from evaluation.run_report import _STYLE, write_run_report
@@ -66,6 +67,31 @@ def _cross_table(rows: list[TrialRow], axis: str, methods: list[str]) -> str:
                         for m in methods for s in STEPS)
         lines.append(f"<tr><td>{html.escape(value)}</td>{cells}</tr>")
     return (f"<table><tr><th rowspan=2>{html.escape(axis)}</th>{head}</tr><tr>{sub}</tr>"
+            f"{''.join(lines)}</table>")
+
+
+def _subtask_table(rows: list[TrialRow], methods: list[str]) -> str:
+    """Rows: the sub-tasks; columns: per method (or all trials), how many were attempted and
+    the cumulative reasoning / grasp / place rates over them."""
+    axis = METHOD_AXIS if methods else ""
+    table = subtask_rates(rows, axis)
+    if not table:
+        return "<p>No sub-task outcomes yet.</p>"
+    groups = methods or [""]
+    tasks = list(dict.fromkeys(task for _, task in table))
+    head = "".join(f'<th colspan="{len(STEPS) + 1}">{html.escape(m or "all trials")}</th>'
+                   for m in groups)
+    sub = "".join("<th>n</th>" + "".join(f"<th>{s}</th>" for s in STEPS) for _ in groups)
+    lines = []
+    for task in tasks:
+        cells = ""
+        for group in groups:
+            entry = table.get((group, task))
+            cells += (f"<td>{entry.subtasks}</td>" + "".join(
+                f"<td>{_pct(entry.rate(s))} <small>({entry.passed[s]})</small></td>" for s in STEPS)
+                if entry else "<td>0</td>" + "<td>—</td>" * len(STEPS))
+        lines.append(f"<tr><td>{html.escape(task)}</td>{cells}</tr>")
+    return (f"<table><tr><th rowspan=2>sub-task</th>{head}</tr><tr>{sub}</tr>"
             f"{''.join(lines)}</table>")
 
 
@@ -133,6 +159,10 @@ def write_sweep_report(sweep_dir: Path) -> Path:
 (reasoning &rarr; grasp &rarr; place), over finished trials.</p>
 <div class="chart">{chart}</div>
 <h2>Tables</h2>
+<h3>by sub-task</h3>
+<p>Over sub-tasks, not trials (a trial of five sub-tasks passes a step only when all five
+do): how often each sub-task got past each step.</p>
+{_subtask_table(rows, methods)}
 {axis_tables}{cross}
 <h2>Time per phase</h2>
 <div class="chart">{phase_chart}</div>

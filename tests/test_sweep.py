@@ -168,6 +168,16 @@ def test_rates_are_cumulative_and_count_crashes(tmp_path: Path) -> None:
     assert summary["phase_times_s"]["perceive"]["n"] == 5
     assert "33% <small>(1/3)</small>" in page and "boom" in page
     assert (out / "subtasks.csv").read_text().count("\n") == 6  # header + 5 sub-tasks
+    # over sub-tasks: the noun trial whose second sub-task was placed counts it, though the
+    # trial failed; the crashed oracle trial has no sub-tasks to count
+    by_subtask = summary["by_subtask"]
+    assert by_subtask["noun"]["task 0"] == {
+        "subtasks": 2, "reasoning_passed": 1, "grasp_passed": 1, "place_passed": 0,
+        "reasoning_rate": 0.5, "grasp_rate": 0.5, "place_rate": 0.0}
+    assert by_subtask["noun"]["task 1"]["place_passed"] == 1
+    assert by_subtask["oracle"]["task 0"]["subtasks"] == 2
+    assert by_subtask["oracle"]["task 0"]["grasp_passed"] == 1
+    assert "by sub-task" in page and "50% <small>(1)</small>" in page
 
 
 def test_run_directory_row_reads_goal_outcomes(tmp_path: Path) -> None:
