@@ -16,7 +16,8 @@ from perception.affordx.config import RefineConfig, RefinerConfig
 from perception.affordx.inference import paste_masks
 from perception.affordx.refiner import (CropRefiner, crop_windows, from_window, sample_crops,
                                         to_window)
-from perception.affordx.refiner_train import AffordanceTable, CropSet, refiner_losses, train_refiner
+from perception.affordx.refiner_train import (AffordanceTable, CropSet, load_crop_set, ranking_loss,
+                                             refiner_losses, save_crop_set, train_refiner)
 from perception.knowledge import load_knowledge_base
 from tests.affordx_support import one_thread  # noqa: F401 (autouse fixture)
 from tests.test_affordx_checkpoint import TASK, tiny_checkpoint  # noqa: F401 (fixture)
@@ -97,6 +98,66 @@ def test_the_losses_fall_while_fitting_a_small_crop_set() -> None:
     after, _ = refiner_losses(trained, crops, rows, table, config, np.random.default_rng(1))
     assert float(after.detach()) < 0.6 * float(before.detach())
     assert last["total"] < float(before.detach()) and last["seconds"] >= 0
+
+
+def test_the_ranking_term_prefers_the_serving_crop_of_the_batch() -> None:
+    """A refiner that scores a pen crop highest for a writing task gets a lower listwise loss
+    than one scoring the mug highest; crops on nothing, or on what does not serve, are targets 0."""
+    kb = load_knowledge_base()
+    rng = np.random.default_rng(0)
+    table = AffordanceTable(kb, lambda texts: rng.normal(size=(len(texts), 384)).astype(np.float32))
+    write = table.tasks.index("write notes with something")
+    pen, mug = table.index["pen"], table.index["mug"]
+    assert table.table[pen, write] > 0 and table.table[mug, write] == 0
+    refiner = CropRefiner(SMALL)
+    # only the pen crop is an anchor, with the writing task its one serving task
+    table.serving[pen] = torch.tensor([write])
+    table.serving[table.index["knife"]] = torch.tensor([], dtype=torch.long)
+    categories = torch.tensor([pen, -1, table.index["knife"]])
+    vectors = torch.randn(3, SMALL.hidden)
+    with torch.no_grad():
+        refiner.affordance_head[-1].bias.zero_()
+    right = ranking_loss(refiner, vectors, categories, table, 8, np.random.default_rng(0))
+    assert right is not None and right > 0
+
+    def grid_preferring(row: int):
+        def grid(vector, text):
+            logits = torch.zeros(len(text), len(vector))
+            logits[:, row] = 5.0
+            return logits
+        return grid
+
+    refiner.affordance_grid = grid_preferring(0)
+    on_pen = ranking_loss(refiner, vectors, categories, table, 8, np.random.default_rng(0))
+    refiner.affordance_grid = grid_preferring(2)
+    on_knife = ranking_loss(refiner, vectors, categories, table, 8, np.random.default_rng(0))
+    assert on_pen < 0.05 < 4.0 < on_knife
+    assert ranking_loss(refiner, vectors, torch.tensor([-1, -1, -1]), table, 8, rng) is None
+
+
+def test_the_ranking_term_is_a_loss_term_when_weighted() -> None:
+    kb = load_knowledge_base()
+    rng = np.random.default_rng(0)
+    table = AffordanceTable(kb, lambda texts: rng.normal(size=(len(texts), 384)).astype(np.float32))
+    categories = (["mug", "knife", None, "pen"] * 4)
+    crops = _crop_set(len(categories), SMALL, categories)
+    config = RefineConfig(crop=SMALL, batch_size=16, ranking_weight=0.5, ranking_anchors=4)
+    _, terms = refiner_losses(CropRefiner(SMALL), crops, torch.arange(len(categories)), table, config,
+                              np.random.default_rng(1))
+    assert set(terms) == {"objectness", "l1", "giou", "mask", "affordance", "ranking"}
+    assert terms["ranking"] > 0
+
+
+def test_cached_crops_come_back_only_under_the_same_key(tmp_path: Path) -> None:
+    crops = _crop_set(4, SMALL, ["mug", None, "pen", None])
+    path = tmp_path / "crops.pt"
+    key = {"source_sha256": "abc", "images": [["data", ["a.png"]]], "seed": 0}
+    save_crop_set(path, crops, key)
+    back = load_crop_set(path, key)
+    assert back is not None and back.categories == crops.categories
+    assert torch.equal(back.features[16], crops.features[16]) and torch.equal(back.masks, crops.masks)
+    assert load_crop_set(path, {**key, "source_sha256": "other"}) is None
+    assert load_crop_set(tmp_path / "missing.pt", key) is None
 
 
 def _with_refiner(source: Path, folder: Path) -> Path:

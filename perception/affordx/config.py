@@ -121,6 +121,17 @@ class RefineConfig:
     jitter: float = 0.25  # shift and log-scale noise of the jittered annotated boxes
     batch_size: int = 256  # crops per step
     tasks_per_crop: int = 4  # half of them served by the crop's category, when it has any
+    # The listwise term (refiner_train.ranking_loss): for up to ranking_anchors crops on an
+    # object, one task their category serves is put to every crop of the batch, and a softmax
+    # over the batch is fitted to the knowledge base's preference of each crop's category. It
+    # teaches which of several objects serves a task best, the decision the executor and the
+    # three-candidate scenes make; the per-pair BCE only sees a random task as a negative.
+    ranking_weight: float = 0.0  # 0: the BCE alone (the refiners trained before 2026-12-25)
+    ranking_anchors: int = 64
+    # Where the cached crops (features and targets) are kept between runs ("": not kept). The
+    # file is reused only when it was made from the same source checkpoint, images and crop
+    # settings, so refiner losses can be compared on the very same crops.
+    crop_cache: str = ""
     box_weight: float = 5.0
     giou_weight: float = 2.0
     mask_weight: float = 1.0

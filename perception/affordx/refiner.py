@@ -113,3 +113,9 @@ class CropRefiner(nn.Module):
         """[N, hidden] crop vectors x [N, 384] task embeddings -> [N] logits."""
         joint = self.image_gate(vector) * self.text_gate(text)
         return self.affordance_head(joint)[:, 0]
+
+    def affordance_grid(self, vector: torch.Tensor, text: torch.Tensor) -> torch.Tensor:
+        """[N, hidden] crop vectors x [T, 384] task embeddings -> [T, N] logits: every task
+        against every crop, the gates computed once per crop and once per task."""
+        joint = self.text_gate(text)[:, None] * self.image_gate(vector)[None]
+        return self.affordance_head(joint)[..., 0]

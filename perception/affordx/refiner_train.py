@@ -112,6 +112,27 @@ def concat_crop_sets(sets: list[CropSet]) -> CropSet:
                    torch.cat([c.masks for c in sets]), [k for c in sets for k in c.categories])
 
 
+def save_crop_set(path: Path, crops: CropSet, key: dict) -> None:
+    """Write ``crops`` and the ``key`` they were made under (load_crop_set checks it)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    torch.save({"key": key, "features": crops.features, "on_object": crops.on_object,
+                "boxes": crops.boxes, "masks": crops.masks, "categories": crops.categories}, partial)
+    partial.replace(path)
+
+
+def load_crop_set(path: Path, key: dict) -> CropSet | None:
+    """The crops cached at ``path`` when they were made under ``key``; None when the file is
+    missing or was made otherwise (other source weights, images or crop settings)."""
+    if not path.is_file():
+        return None
+    saved = torch.load(path, weights_only=True)
+    if saved.get("key") != key:
+        return None
+    return CropSet(saved["features"], saved["on_object"], saved["boxes"], saved["masks"],
+                   saved["categories"])
+
+
 class AffordanceTable:
     """Targets 1 / rank of every (category, seen task) pair, and the tasks' text embeddings."""
 
@@ -173,7 +194,32 @@ def refiner_losses(refiner: CropRefiner, crops: CropSet, rows: torch.Tensor, tab
     vectors = out["vector"][:, None].expand(-1, k, -1).reshape(len(rows) * k, -1)
     logits = refiner.affordance(vectors, table.embeddings[task_ids.flatten()])
     terms["affordance"] = F.binary_cross_entropy_with_logits(logits, targets.flatten())
+    if config.ranking_weight > 0:
+        ranking = ranking_loss(refiner, out["vector"], category_ids, table, config.ranking_anchors, rng)
+        terms["ranking"] = config.ranking_weight * ranking if ranking is not None else zero
     return sum(terms.values()), {name: float(value.detach()) for name, value in terms.items()}
+
+
+def ranking_loss(refiner: CropRefiner, vectors: torch.Tensor, category_ids: torch.Tensor,
+                 table: AffordanceTable, anchors: int, rng: np.random.Generator) -> torch.Tensor | None:
+    """Listwise cross-entropy over the batch: up to ``anchors`` crops on an object each give
+    one task their category serves; every crop of the batch is scored for it, and the softmax
+    over the batch is fitted to the crops' targets (1 / rank of their category, 0 on nothing
+    or a category that does not serve), normalised to a distribution. None without an anchor.
+
+    ``vectors`` [N, hidden] are the batch's crop vectors, ``category_ids`` [N] their table rows."""
+    servable = [i for i, c in enumerate(category_ids.tolist()) if c >= 0 and len(table.serving[c])]
+    if not servable:
+        return None
+    chosen = rng.choice(len(servable), size=min(anchors, len(servable)), replace=False)
+    tasks = torch.tensor([int(table.serving[c][rng.integers(len(table.serving[c]))])
+                          for c in category_ids[[servable[i] for i in chosen]].tolist()])
+    targets = torch.where(category_ids[None] >= 0,
+                          table.table[category_ids.clamp(min=0)][:, tasks].T,
+                          torch.zeros(len(tasks), len(category_ids)))
+    targets = targets / targets.sum(1, keepdim=True)
+    logits = refiner.affordance_grid(vectors, table.embeddings[tasks])
+    return -(targets * F.log_softmax(logits, dim=1)).sum(1).mean()
 
 
 def train_refiner(crops: CropSet, table: AffordanceTable, config: RefineConfig, steps: int, lr: float,

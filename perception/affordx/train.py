@@ -200,7 +200,7 @@ class Trainer:
         heads on their cached features. Not resumable mid-way (a rerun starts it again)."""
         from perception.affordx.inference import AffordX
         from perception.affordx.refiner_train import (AffordanceTable, build_crop_set, concat_crop_sets,
-                                                     train_refiner)
+                                                     load_crop_set, save_crop_set, train_refiner)
         from perception.datasets.simaff import RecordStore
 
         source = Path(stage.init_checkpoint) if stage.init_checkpoint else \
@@ -226,14 +226,27 @@ class Trainer:
         def propose(rgb: np.ndarray, task: str) -> torch.Tensor:
             return model.proposals(rgb, task, refine.crop.proposals)
 
-        crop_sets = []
-        for root, chosen in sources:
-            crop_sets.append(build_crop_set(chosen, root / "images", propose, model.backbone, refine,
-                                            self.config.seed, self.progress))
-            self.log(f"refine: {len(crop_sets[-1])} crops of {len(chosen)} images of {root} "
-                     f"({float(crop_sets[-1].on_object.float().mean()):.0%} on an object), "
-                     f"{time.time() - started:.0f} s")
-        crops = concat_crop_sets(crop_sets)
+        cache = Path(refine.crop_cache).expanduser() if refine.crop_cache else None
+        # what the crops depend on: the source's weights, the images, the crop settings, the seed
+        cache_key = {"source_sha256": _sha256(source), "seed": self.config.seed,
+                     "images": [[str(root), [r.file_name for r in chosen]] for root, chosen in sources],
+                     "crop": dataclasses.asdict(refine.crop), "on_object_iou": refine.on_object_iou,
+                     "jitter": refine.jitter}
+        crops = load_crop_set(cache, cache_key) if cache is not None else None
+        if crops is not None:
+            self.log(f"refine: {len(crops)} cached crops from {cache}")
+        else:
+            crop_sets = []
+            for root, chosen in sources:
+                crop_sets.append(build_crop_set(chosen, root / "images", propose, model.backbone, refine,
+                                                self.config.seed, self.progress))
+                self.log(f"refine: {len(crop_sets[-1])} crops of {len(chosen)} images of {root} "
+                         f"({float(crop_sets[-1].on_object.float().mean()):.0%} on an object), "
+                         f"{time.time() - started:.0f} s")
+            crops = concat_crop_sets(crop_sets)
+            if cache is not None:
+                save_crop_set(cache, crops, cache_key)
+                self.log(f"refine: crops cached in {cache}")
         table = AffordanceTable(self.kb, model.text.sentence_embeddings)
         refiner, last = train_refiner(crops, table, refine, stage.steps, stage.lr, self.config.seed,
                                       self.config.weight_decay, directory / "log.jsonl", self.progress)
