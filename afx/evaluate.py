@@ -80,4 +80,7 @@ def evaluate(
     if "top1" in report:
         out.print("top-1 success: " + ", ".join(
             f"{name} {_figure(row['success'])} % ({row['images']})" for name, row in report["top1"].items()))
+        out.print(f"  with the top detection at {report['top1_threshold']} or more (what the robot acts on): " +
+                  ", ".join(f"{name} {_figure(row['success_at_threshold'])} %"
+                            for name, row in report["top1"].items()))
     out.print(f"figures: {json_out}" + (f", predictions: {predictions}" if predictions else ""))

@@ -188,7 +188,7 @@ def test_three_candidate_protocol_is_recognised_and_scores_top1(three_dataset: P
     oracle = AnnotationOracle(eval_set.knowledge_base)
     report, _ = evaluate(eval_set, oracle)
     assert report["positives"] == "serving" and report["map50_box"] == 100.0
-    assert report["top1"]["all"] == {"images": 20, "success": 100.0}
+    assert report["top1"]["all"] == {"images": 20, "success": 100.0, "success_at_threshold": 100.0}
     assert report["top1"]["unseen"]["images"] == 5
 
     class Contrary(AnnotationOracle):
@@ -206,7 +206,22 @@ def test_three_candidate_protocol_is_recognised_and_scores_top1(three_dataset: P
 
     report, _ = evaluate(eval_set, Contrary(eval_set.knowledge_base))
     assert report["top1"]["all"]["success"] == 50.0
+    assert report["top1"]["all"]["success_at_threshold"] == 50.0  # its scores are 1.0 at the top
     assert report["map50_mask"] < 100.0
+
+    class Timid(AnnotationOracle):
+        """Right every time, but the serving object scores under the robot's 0.7 on odd images."""
+
+        calls = 0
+
+        def predict(self, rgb, task):
+            Timid.calls += 1
+            top = 0.6 if Timid.calls % 2 else 0.9
+            return [Detection(d.box, d.mask, top * d.score) for d in super().predict(rgb, task)]
+
+    report, _ = evaluate(eval_set, Timid(eval_set.knowledge_base))
+    assert report["top1"]["all"]["success"] == 100.0
+    assert report["top1"]["all"]["success_at_threshold"] == 50.0 and report["top1_threshold"] == 0.7
     # The same dataset read as an ordinary one scores preferred objects only.
     assert load_eval_set(three_dataset, protocol="coco").protocol == "coco"
 

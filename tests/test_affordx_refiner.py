@@ -18,7 +18,9 @@ from perception.affordx.refiner import (CropRefiner, crop_windows, from_window, 
                                         to_window)
 from perception.affordx.refiner_train import (AffordanceTable, CropSet, load_crop_set, ranking_loss,
                                              refiner_losses, save_crop_set, train_refiner)
+from perception.affordance import DEFAULT_SCORE_THRESHOLD
 from perception.knowledge import load_knowledge_base
+from perception.oracle import rank_score
 from tests.affordx_support import one_thread  # noqa: F401 (autouse fixture)
 from tests.test_affordx_checkpoint import TASK, tiny_checkpoint  # noqa: F401 (fixture)
 
@@ -69,6 +71,21 @@ def test_affordance_targets_are_one_over_rank() -> None:
         assert table.table[table.index[category], t] == pytest.approx(1.0 / rank)
     assert table.table[table.index["knife"], t] == 0
     assert t in table.serving[table.index[task.categories[0]]].tolist()
+
+
+def test_oracle_score_targets_put_every_serving_category_over_the_threshold() -> None:
+    kb = load_knowledge_base()
+    table = AffordanceTable(kb, lambda texts: np.zeros((len(texts), 384), np.float32), "oracle_score")
+    task = kb.task(TASK)
+    t = table.tasks.index(TASK)
+    targets = [float(table.table[table.index[c], t]) for c in task.categories]
+    assert targets == pytest.approx([rank_score(r) for r in task.ranks])
+    # the score is sqrt(P(object) x P(affords)): a sure object of any serving rank passes 0.7
+    assert min(targets) ** 0.5 > DEFAULT_SCORE_THRESHOLD
+    assert targets == sorted(targets, reverse=True)  # the order of preference is kept
+    assert table.table[table.index["knife"], t] == 0
+    with pytest.raises(ValueError, match="refine.affordance_target: expected one of"):
+        AffordanceTable(kb, lambda texts: np.zeros((len(texts), 384), np.float32), "softmax")
 
 
 def _crop_set(n: int, config: RefinerConfig, categories: list[str | None]) -> CropSet:

@@ -169,6 +169,8 @@ def test_bad_config_fields_exit_2_with_one_line(tmp_path: Path, smoke: Path) -> 
         load_train_config(SLIM, "{stages: [{name: refine, steps: 3}]}")
     with pytest.raises(ConfigError, match=r"stages\[0\].init_checkpoint: only the adapt and refine"):
         load_train_config(SLIM, "{stages: [{name: teacher, steps: 3, init_checkpoint: x.safetensors}]}")
+    with pytest.raises(ConfigError, match=r"refine.affordance_target: expected one of reciprocal_rank, oracle_score"):
+        load_train_config(SLIM, "{refine: {affordance_target: softmax}}")
     with pytest.raises(ConfigError, match=r"stages\[0\]: adapt needs init_checkpoint"):
         load_train_config(SLIM, "{stages: [{name: adapt, steps: 3}]}")
     with pytest.raises(ConfigError, match=r": extra_data: .* is not a dataset directory"):

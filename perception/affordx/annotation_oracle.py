@@ -2,7 +2,9 @@
 
 Given the image's annotated objects (category, box, mask) it answers a task the way a perfect
 model would: every object whose category serves the task, with its exact mask, scored from
-the knowledge base's preference rank (score 1 / rank, so the preferred category scores 1).
+the knowledge base's preference rank as the scene oracle scores it (perception.oracle.rank_score:
+0.99 for the preferred category, 0.87, 0.83, ... for the next, so every serving object passes
+the robot's 0.7 threshold and the order of preference is kept).
 ``afx evaluate --backend oracle`` therefore checks the evaluation pipeline itself: anything
 but ~100 mAP means images, tasks, masks or matching are mixed up somewhere.
 """
@@ -15,6 +17,7 @@ import numpy as np
 
 from perception.affordance import Detection
 from perception.knowledge import KnowledgeBase
+from perception.oracle import rank_score
 
 
 @dataclass(frozen=True)
@@ -50,5 +53,5 @@ class AnnotationOracle:
                 continue
             x, y, w, h = obj.bbox
             detections.append(Detection(box=(x, y, x + w, y + h), mask=obj.mask.astype(bool),
-                                        score=1.0 / rank, category=obj.category))
+                                        score=rank_score(rank), category=obj.category))
         return sorted(detections, key=lambda d: -d.score)

@@ -15,6 +15,8 @@ from typing import Any
 import yaml
 
 STAGES = ("teacher", "student", "distill", "adapt", "refine")
+# RefineConfig.affordance_target's kinds (refiner_train.affordance_target)
+AFFORDANCE_TARGETS = ("reciprocal_rank", "oracle_score")
 
 
 class ConfigError(ValueError):
@@ -128,6 +130,12 @@ class RefineConfig:
     # three-candidate scenes make; the per-pair BCE only sees a random task as a negative.
     ranking_weight: float = 0.0  # 0: the BCE alone (the refiners trained before 2026-12-25)
     ranking_anchors: int = 64
+    # The affordance head's target for a category of preference rank r that serves the task:
+    # "reciprocal_rank" is 1 / r (the refiners trained before 2026-12-25), which leaves every
+    # serving object below rank 1 under the paper's 0.7 threshold (sqrt(1 x 1/2) = 0.71 at
+    # best); "oracle_score" is the oracle's preference score (perception.oracle.rank_score:
+    # 0.99, 0.87, 0.83, ...), so every serving object is meant to pass it, order kept.
+    affordance_target: str = "reciprocal_rank"
     # Where the cached crops (features and targets) are kept between runs ("": not kept). The
     # file is reused only when it was made from the same source checkpoint, images and crop
     # settings, so refiner losses can be compared on the very same crops.
@@ -274,6 +282,9 @@ def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
         raise ConfigError(f"{source}: extra_fraction: must be within [0, 1], got {config.extra_fraction}")
     if config.refine.extra_images < 0:
         raise ConfigError(f"{source}: refine.extra_images: must be >= 0 (0: all)")
+    if config.refine.affordance_target not in AFFORDANCE_TARGETS:
+        raise ConfigError(f"{source}: refine.affordance_target: expected one of "
+                          f"{', '.join(AFFORDANCE_TARGETS)}, got {config.refine.affordance_target!r}")
     if config.positives not in ("rank1", "present"):
         raise ConfigError(f"{source}: positives: expected 'rank1' or 'present', got {config.positives!r}")
     if config.distill.mode not in ("cluster", "direct"):

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from PIL import Image
 
-from perception.affordance import AffordanceBackend, Detection
+from perception.affordance import DEFAULT_SCORE_THRESHOLD, AffordanceBackend, Detection
 from perception.affordx.annotation_oracle import AnnotatedObject, AnnotationOracle
 from perception.affordx.metrics import (
     IOU_THRESHOLD,
@@ -268,7 +268,8 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
     positive = POSITIVES[eval_set.protocol]
     tallies: dict[str, _TaskTally] = {}
     results: list[dict] = []
-    top1: list[tuple[str, bool, bool]] = []  # (task, hit, target category held out)
+    # (task, hit, target category held out, top score at or above the executor's threshold)
+    top1: list[tuple[str, bool, bool, bool]] = []
     held = set(eval_set.knowledge_base.held_out_categories)
     started = time.perf_counter()
     for image, detections in _predictions(eval_set, backend, batch_size, prompt):
@@ -277,7 +278,8 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
                            tallies.setdefault(image.task, _TaskTally()), max_dets)
         if iou is not None:
             target_held = any(positive(a) and a["category"] in held for a in image.annotations)
-            top1.append((image.task, iou >= IOU_THRESHOLD, target_held))
+            confident = max((e["score"] for e in entries), default=0.0) >= DEFAULT_SCORE_THRESHOLD
+            top1.append((image.task, iou >= IOU_THRESHOLD, target_held, confident))
         if keep_results:
             results += entries
         if progress is not None:
@@ -321,6 +323,7 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
         row["ap50_box"], row["ap50_mask"] = _round(row["ap50_box"]), _round(row["ap50_mask"])
     if eval_set.protocol == THREE_CANDIDATES:
         report["top1"] = _top1_table(top1, kb)
+        report["top1_threshold"] = DEFAULT_SCORE_THRESHOLD
     return report, results
 
 
@@ -328,11 +331,16 @@ def _round(value: float | None) -> float | None:
     return None if value is None else round(value, 4)
 
 
-def _top1_table(top1: list[tuple[str, bool, bool]], kb: KnowledgeBase) -> dict:
-    """Top-1 success (percent of images) overall, per task selector and for held-out targets."""
+def _top1_table(top1: list[tuple[str, bool, bool, bool]], kb: KnowledgeBase) -> dict:
+    """Top-1 success (percent of images) overall, per task selector and for held-out targets;
+    ``success_at_threshold`` also asks the top detection to score at least the executor's
+    threshold (0.7, the paper's), as the robot acts only on such a detection."""
     def rate(items):
+        if not items:
+            return {"images": 0, "success": None, "success_at_threshold": None}
         return {"images": len(items),
-                "success": _round(100.0 * sum(h for _, h, _ in items) / len(items)) if items else None}
+                "success": _round(100.0 * sum(t[1] for t in items) / len(items)),
+                "success_at_threshold": _round(100.0 * sum(t[1] and t[3] for t in items) / len(items))}
 
     table = {"all": rate(top1)}
     for selector in SPLIT_SELECTORS:

@@ -28,9 +28,10 @@ from tqdm import tqdm
 
 from perception.affordx.boxes import elementwise_giou, pairwise_iou
 from perception.affordx.losses import dice_loss
-from perception.affordx.config import RefineConfig
+from perception.affordx.config import AFFORDANCE_TARGETS, RefineConfig
 from perception.affordx.refiner import CropRefiner, crop_features, crop_windows, sample_crops, to_window
 from perception.knowledge import KnowledgeBase
+from perception.oracle import rank_score
 
 
 @dataclass
@@ -133,12 +134,25 @@ def load_crop_set(path: Path, key: dict) -> CropSet | None:
                    saved["categories"])
 
 
-class AffordanceTable:
-    """Targets 1 / rank of every (category, seen task) pair, and the tasks' text embeddings."""
+def affordance_target(rank: int, kind: str) -> float:
+    """The affordance head's target for a serving category of preference ``rank`` (RefineConfig's
+    ``affordance_target`` names ``kind``)."""
+    if kind == "reciprocal_rank":
+        return 1.0 / rank
+    if kind == "oracle_score":
+        return rank_score(rank)
+    raise ValueError(f"refine.affordance_target: expected one of {', '.join(AFFORDANCE_TARGETS)}, got {kind!r}")
 
-    def __init__(self, kb: KnowledgeBase, sentence_embeddings: Callable[[list[str]], np.ndarray]):
+
+class AffordanceTable:
+    """The target of every (category, seen task) pair (0 where the category does not serve),
+    and the tasks' text embeddings."""
+
+    def __init__(self, kb: KnowledgeBase, sentence_embeddings: Callable[[list[str]], np.ndarray],
+                 target: str = "reciprocal_rank"):
         from perception.affordx.text import pronoun_prompt
 
+        affordance_target(1, target)  # an unknown kind fails here, before any work
         self.tasks = list(kb.task_names("seen"))
         self.categories = list(kb.categories)
         self.index = {c: i for i, c in enumerate(self.categories)}
@@ -147,7 +161,7 @@ class AffordanceTable:
             for c, category in enumerate(self.categories):
                 rank = kb.rank(name, category)
                 if rank:
-                    table[c, t] = 1.0 / rank
+                    table[c, t] = affordance_target(rank, target)
         self.table = torch.from_numpy(table)
         self.embeddings = torch.from_numpy(
             sentence_embeddings([pronoun_prompt(t).text for t in self.tasks]))

@@ -247,7 +247,7 @@ class Trainer:
             if cache is not None:
                 save_crop_set(cache, crops, cache_key)
                 self.log(f"refine: crops cached in {cache}")
-        table = AffordanceTable(self.kb, model.text.sentence_embeddings)
+        table = AffordanceTable(self.kb, model.text.sentence_embeddings, refine.affordance_target)
         refiner, last = train_refiner(crops, table, refine, stage.steps, stage.lr, self.config.seed,
                                       self.config.weight_decay, directory / "log.jsonl", self.progress)
         checkpoint = load_checkpoint(source)
