@@ -103,7 +103,9 @@ def test_the_refine_stage_adds_a_crop_refiner_that_inference_uses(smoke: Path, t
     training = meta["refiner"]["training"]
     assert training["images"] == 3 and training["extra_images"] == 2 and training["crops"] > 5
     assert training["extra_data"] == str(smoke)
-    teacher = load_file(str(out / "teacher" / "final.safetensors"))
+    source = out / "teacher" / "final.safetensors"
+    assert training["source_sha256"] == hashlib.sha256(source.read_bytes()).hexdigest()
+    teacher = load_file(str(source))
     refined = load_file(str(out / "final.safetensors"))
     assert {k for k in refined if not k.startswith("refiner.")} == set(teacher)  # the network as it was
     assert any(k.startswith("refiner.") for k in refined)

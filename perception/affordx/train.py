@@ -257,7 +257,8 @@ class Trainer:
             # the tasks its affordance head learnt (an unseen task's text input is built from
             # them at inference: AffordX.seen_neighbourhood)
             "tasks": list(table.tasks),
-            "training": {"source": str(source), "images": len(records), "crops": len(crops),
+            "training": {"source": str(source), "source_sha256": cache_key["source_sha256"],
+                         "images": len(records), "crops": len(crops),
                          **({"extra_data": refine.extra_data, "extra_dataset_seed": _dataset_seed(extra),
                              "extra_images": len(sources[1][1])} if extra is not None else {}),
                          "steps": stage.steps, "lr": stage.lr, "seconds": round(time.time() - started, 1),
@@ -443,7 +444,7 @@ def plot_losses(out: Path) -> Path | None:
     for axis, (stage, rows) in zip(axes[0], logs.items()):
         steps = np.array([r["step"] for r in rows])
         for key in ("total", "token", "l1", "giou", "dice", "dense", "cluster", "soft_target",
-                    "objectness", "mask", "affordance"):
+                    "objectness", "mask", "affordance", "ranking"):
             if key in rows[0]:
                 values = np.array([r[key] for r in rows])
                 window = min(20, len(values))
