@@ -218,8 +218,9 @@ def ranking_loss(refiner: CropRefiner, vectors: torch.Tensor, category_ids: torc
                  table: AffordanceTable, anchors: int, rng: np.random.Generator) -> torch.Tensor | None:
     """Listwise cross-entropy over the batch: up to ``anchors`` crops on an object each give
     one task their category serves; every crop of the batch is scored for it, and the softmax
-    over the batch is fitted to the crops' targets (1 / rank of their category, 0 on nothing
-    or a category that does not serve), normalised to a distribution. None without an anchor.
+    over the batch is fitted to the crops' targets (their category's entry in ``table``, 0 on
+    nothing or a category that does not serve), normalised to a distribution. None without an
+    anchor.
 
     ``vectors`` [N, hidden] are the batch's crop vectors, ``category_ids`` [N] their table rows."""
     servable = [i for i, c in enumerate(category_ids.tolist()) if c >= 0 and len(table.serving[c])]
