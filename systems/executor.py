@@ -168,6 +168,8 @@ class Candidate:
     # the head frame it was seen in and that camera's world pose (4 x 4)
     frame: CameraFrame | None = None
     X_WC: np.ndarray | None = None
+    # below the threshold, kept because a farther view found it above (a hint)
+    confirms_hint: bool = False
 
 
 class SubTaskFailure(Exception):
@@ -208,6 +210,10 @@ class Executor:
         self.rng = np.random.default_rng(scenario.random_seed)
         self.placed: list[tuple[str, np.ndarray]] = []  # (object name, world xy)
         self._later: list[str] = []  # the tasks of the sub-tasks still to come
+        # What views found for the later sub-tasks: (task, world xyz, best score). A mug that
+        # one view finds for "drink coffee" is still needed by it when the next view, from
+        # elsewhere, scores it below the threshold for that task.
+        self._later_seen: list[tuple[str, np.ndarray, float]] = []
         self._closed_opening = 0.0  # finger opening once closed on the object held
         self._squeeze = SQUEEZE  # how far past the contact the fingers were commanded
         self.frames = 0
@@ -452,25 +458,28 @@ class Executor:
         robot = self._robot_mask(frame)
         seen = self.backend.predict(rgb, task)
         detections = off_the_robot(seen, robot)
-        kept = above_threshold(detections, self.threshold if choosing else
-                               min(self.threshold, self.config.refind_threshold))
+        # A hint (a detection above the threshold beyond the decision range) seen again from
+        # near needs only the re-find score: seed 0's pencil cup scored 0.75 for "hold pens"
+        # from 2.4 m and 0.65-0.67 from the table, and the sub-task found nothing.
+        hints = list(self._hints) if choosing else []
+        floor = min(self.threshold, self.config.refind_threshold)
+        kept = above_threshold(detections, floor if hints or not choosing else self.threshold)
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
-        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
         candidates = []
         learned_masks = not reads_labels(self.backend)  # the renderer's stop at the object
         for detection in kept:
-            depth = np.where(detection.mask, frame.depth, np.inf)
-            points = depth_to_cloud(depth, intrinsics).transformed(X_WC).points
-            if learned_masks:
-                points = drop_known(points, self.known, ON_FURNITURE_MARGIN)
+            points = self._world_points(frame, detection, X_WC, learned_masks)
             if len(points) < MIN_OBJECT_POINTS:
                 continue
             name, category = self._identify(frame.label, detection.mask)
             centroid = np.median(points, axis=0)
             if name in exclude or self._already_placed(centroid):
                 continue
+            confirms = choosing and detection.score < self.threshold
+            if confirms and not any(np.linalg.norm(centroid - h) < MATCH_RADIUS for h in hints):
+                continue
             candidates.append(Candidate(detection, centroid, points, name, category,
-                                        frame=frame, X_WC=X_WC))
+                                        frame=frame, X_WC=X_WC, confirms_hint=confirms))
         beyond = []
         if choosing and self.decision_range > 0:
             distance = [float(np.linalg.norm(c.centroid - X_WC[:3, 3])) for c in candidates]
@@ -481,9 +490,16 @@ class Executor:
             for found in above_threshold(off_the_robot(self.backend.predict(rgb, later), robot),
                                          self.threshold):
                 name, _ = self._identify(frame.label, found.mask)
+                points = self._world_points(frame, found, X_WC, learned_masks)
+                if len(points) >= MIN_OBJECT_POINTS:
+                    self._remember_later(later, np.median(points, axis=0), found.score)
                 for candidate in candidates:
-                    if name and candidate.name == name:
+                    if name and candidate.name == name and later not in candidate.needed_later:
                         candidate.needed_later += (later,)
+        for candidate in candidates if choosing else ():  # and what earlier views found
+            for later in self._remembered_for(candidate.centroid):
+                if later not in candidate.needed_later:
+                    candidate.needed_later += (later,)
         overlay = self._save_overlay(frame, task, detections)
         self._event("perception", task=task, frame=frame.index,
                     detections=[{"score": round(d.score, 3), "category": d.category,
@@ -492,7 +508,8 @@ class Executor:
                                  "score": round(c.detection.score, 3),
                                  "xyz": [round(float(v), 3) for v in c.centroid],
                                  **({"needed_later": list(c.needed_later)}
-                                    if c.needed_later else {})}
+                                    if c.needed_later else {}),
+                                 **({"confirms_hint": True} if c.confirms_hint else {})}
                                 for c in candidates],
                     **({"on_the_robot": len(seen) - len(detections)}
                        if len(seen) > len(detections) else {}),
@@ -500,6 +517,45 @@ class Executor:
                        if beyond else {}),
                     **({"overlay": overlay} if overlay else {}))
         return frame, candidates
+
+    def _world_points(self, frame: CameraFrame, detection: Detection, X_WC: np.ndarray,
+                      learned_mask: bool) -> np.ndarray:
+        """The world points under a detection's mask; a learned mask's points on known
+        furniture dropped (it bleeds onto the top an object lies on)."""
+        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
+        depth = np.where(detection.mask, frame.depth, np.inf)
+        points = depth_to_cloud(depth, intrinsics).transformed(X_WC).points
+        return drop_known(points, self.known, ON_FURNITURE_MARGIN) if learned_mask else points
+
+    def _remember_later(self, task: str, xyz: np.ndarray, score: float) -> None:
+        """Note that a view found something at ``xyz`` for the later sub-task ``task``
+        (one entry per task and place, with its best score)."""
+        for k, (seen_task, where, best) in enumerate(self._later_seen):
+            if seen_task == task and np.linalg.norm(where - xyz) < MATCH_RADIUS:
+                self._later_seen[k] = (task, xyz, max(best, score))
+                return
+        self._later_seen.append((task, xyz, score))
+
+    def _remembered_for(self, xyz: np.ndarray) -> list[str]:
+        """The later sub-tasks some view found the object at ``xyz`` for."""
+        return [task for task, where, _ in self._later_seen
+                if task in self._later and np.linalg.norm(where - xyz) < MATCH_RADIUS]
+
+    def _forget_later(self, xyz: np.ndarray) -> None:
+        """The object that stood at ``xyz`` is gone (placed at the goal)."""
+        self._later_seen = [entry for entry in self._later_seen
+                            if np.linalg.norm(entry[1] - xyz) >= MATCH_RADIUS]
+
+    def _left_for_later(self, candidate: Candidate) -> float:
+        """Its score for this sub-task plus, for each later one, the best score a view gave
+        some other object for it: what taking ``candidate`` leaves the rest of the goal."""
+        total = candidate.detection.score
+        for later in self._later:
+            total += max((score for task, where, score in self._later_seen
+                          if task == later and not self._already_placed(where)
+                          and np.linalg.norm(where - candidate.centroid) >= MATCH_RADIUS),
+                         default=0.0)
+        return total
 
     def _save_overlay(self, frame: CameraFrame, task: str,
                       detections: list[Detection]) -> str:
@@ -555,16 +611,21 @@ class Executor:
                 found, more = self._look_around(task, exclude)
                 if found:
                     return found
-                fallback = fallback or more
+                fallback = _merged(fallback, more)
             except SubTaskFailure as failure:
                 self._event("look_around", view=0, turned=False, reason=failure.reason)
         found, more = self._search_surfaces(task, exclude)
         if found:
             return found
-        fallback = fallback or more
+        fallback = _merged(fallback, more)
         if fallback:
+            # Every candidate is needed later: take the one whose loss the later sub-tasks
+            # can best make up (seed 9 took the mug for "hold pens" over the pencil cup, and
+            # "drink coffee" was left the pencil cup).
+            fallback.sort(key=self._left_for_later, reverse=True)
             self._event("needed_later_taken", task=task, object=fallback[0].name,
-                        needed_by=list(fallback[0].needed_later))
+                        needed_by=list(fallback[0].needed_later),
+                        left_for_later=round(self._left_for_later(fallback[0]), 3))
         return fallback
 
     def _look_around(self, task: str, exclude: set[str]
@@ -592,7 +653,7 @@ class Executor:
             found = _spare_first(candidates)
             if found:
                 return found, []
-            fallback = fallback or candidates
+            fallback = _merged(fallback, candidates)
         return [], fallback
 
     def _search_surfaces(self, task: str, exclude: set[str]
@@ -626,7 +687,7 @@ class Executor:
                 found = _spare_first(candidates)
                 if found:
                     return found, []
-                fallback = fallback or candidates
+                fallback = _merged(fallback, candidates)
         return [], fallback
 
     def _refind(self, task: str, choice: Candidate, target_xyz: np.ndarray, first_look: bool,
@@ -906,6 +967,7 @@ class Executor:
         if not outcome.place:
             raise SubTaskFailure("place", "the object does not rest on the goal top")
         self.placed.append((choice.name, self.object_pose(choice.name).translation()[:2].copy()))
+        self._forget_later(choice.centroid)
 
     def _drive_to_viewpoint(self, target_xyz: np.ndarray, why: str = "viewpoint") -> None:
         """Drive to where the head camera sees the target from ``standoff_distance`` and look
@@ -1019,64 +1081,23 @@ class Executor:
     def _carry_and_place(self, pick: ArmPlan, name: str, radius: float,
                          seen: np.ndarray) -> None:
         width, opening = pick.grasp.width, pick.grasp.opening
-        pose = self.base_pose()
-        planner = self._carry_planner(pick, pose, radius, seen)
-        occupied = np.array([xy for _, xy in self.placed]).reshape(-1, 2)
-        for more in (0.0, 0.05, 0.1, 0.15):  # a little further when the front sticks out
-            chosen = planner.place_pose(self.goal_top, self.config.grasp_reach + more,
-                                        ARM_MOUNT_XY, prefer_xy=self.base_pose()[:2],
-                                        occupied_xy=occupied, clearance=radius + 0.08,
-                                        accept=self._can_leave)
-            if not isinstance(chosen, PlanningFailure):
+        planner = self._carry_planner(pick, self.base_pose(), radius, seen)
+        # Place points whose plan failed: the next try goes elsewhere on the goal top. Seed
+        # 8's pencil cup found every IK solution at its first point in collision on the
+        # way down, was let go, and the mug that "drink coffee" needed was taken instead.
+        failed_xy: list[np.ndarray] = []
+        for place_try in range(self.config.place_retries + 1):
+            occupied = np.array([xy for _, xy in self.placed] + failed_xy).reshape(-1, 2)
+            base_goal, place_xy = self._place_spot(planner, radius, occupied)
+            self._carry_to(planner, base_goal)
+            self._check_still_held("while carrying")
+            plan = self._plan_place(pick, name, width, opening, place_xy)
+            if not isinstance(plan, PlanningFailure):
                 break
-        if isinstance(chosen, PlanningFailure):
-            raise SubTaskFailure("no_place_pose", chosen.reason)
-        base_goal, place_xy = chosen
-        # Over the table now, the longer footprint may not fit: back off straight until
-        # a path with it exists.
-        driven = False
-        for k in range(0, 13):
-            back = moved_pose(pose, -0.05 * k, 0.0)
-            if not (planner.pose_free(back) and planner.state_free(back)):
-                continue
-            if k and not self.planner.segment_free(pose, back):
-                break  # backing off further would hit something
-            path = planner.plan(back, base_goal)
-            if isinstance(path, PlanningFailure):
-                continue
-            if k:
-                self._straight_base(back)
-            self._drive(base_goal, planner, why="carry", rate_scale=CARRY_RATE_SCALE)
-            driven = True
-            break
-        if not driven:  # (the break above once went on to plan the place from here)
-            raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
-        self._check_still_held("while carrying")
-        self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
-        frame = self._render("head")
-        X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
-        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
-        robot = self._robot_mask(frame)
-        cloud = depth_to_cloud(np.where(robot, np.inf, frame.depth), intrinsics,
-                               stride=2).transformed(X_WC).points
-        X_WT = self._tcp_pose()
-        keep = ((np.linalg.norm(cloud - X_WT.translation(), axis=1) > 0.25)
-                & (cloud[:, 2] > self.goal_top.top + 0.01))
-        keep &= np.linalg.norm(cloud[:, :2] - place_xy, axis=1) < 1.2
-        seen = without_held_object(cloud[keep], held_in_new_scene(pick.held, X_WT).points)
-        placement = RobotPlacement.mobile(*self.base_pose(), self._head_tilt())
-        with self._phase("motion_planning"):
-            scene = place_scene(placement, self.known, seen, X_WC[:3, 3])
-            q_now = self.arm_q()
-            X_WG_now = scene.tcp_pose(scene.full_q(q_now, width))
-            held = held_in_new_scene(pick.held, X_WG_now)
-            plan = plan_place(scene, q_now, width, opening, held, place_xy, self.goal_top.top,
-                              STOW, self._arm_limits(scene), self.rng)
-        self._event("place_plan", object=name, ok=not isinstance(plan, PlanningFailure),
-                    place_xy=[round(float(v), 3) for v in place_xy],
-                    reason=plan.reason if isinstance(plan, PlanningFailure) else "")
-        if isinstance(plan, PlanningFailure):
-            raise SubTaskFailure(plan.kind, f"place: {plan.reason}")
+            if place_try == self.config.place_retries:
+                raise SubTaskFailure(plan.kind, f"place: {plan.reason}")
+            failed_xy.append(np.asarray(place_xy, dtype=float))
+            self._event("place_retry", object=name, tries=place_try + 1, reason=plan.reason)
         preplace, lower, retreat, *stow = plan.segments
         self._run_segment(preplace)
         # The move over the place point swings a thin object most (seed 9's 5 mm pencil
@@ -1100,6 +1121,68 @@ class Executor:
                         left=round(left, 2))
             self._recover()
         self._advance(0.5)
+
+    def _place_spot(self, planner: CarryPlanner, radius: float,
+                    occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(base pose, place point) on the goal top, clear of ``occupied`` points, from which
+        the stowed robot can still leave."""
+        for more in (0.0, 0.05, 0.1, 0.15):  # a little further when the front sticks out
+            chosen = planner.place_pose(self.goal_top, self.config.grasp_reach + more,
+                                        ARM_MOUNT_XY, prefer_xy=self.base_pose()[:2],
+                                        occupied_xy=occupied, clearance=radius + 0.08,
+                                        accept=self._can_leave)
+            if not isinstance(chosen, PlanningFailure):
+                return chosen
+        raise SubTaskFailure("no_place_pose", chosen.reason)
+
+    def _carry_to(self, planner: CarryPlanner, base_goal: np.ndarray) -> None:
+        """Drive the carrying robot to ``base_goal``. Over a table the longer footprint may
+        not fit where the robot stands: back off straight until a path with it exists."""
+        pose = self.base_pose()
+        for k in range(0, 13):
+            back = moved_pose(pose, -0.05 * k, 0.0)
+            if not (planner.pose_free(back) and planner.state_free(back)):
+                continue
+            if k and not self.planner.segment_free(pose, back):
+                break  # backing off further would hit something
+            path = planner.plan(back, base_goal)
+            if isinstance(path, PlanningFailure):
+                continue
+            if k:
+                self._straight_base(back)
+            self._drive(base_goal, planner, why="carry", rate_scale=CARRY_RATE_SCALE)
+            return
+        # (the break above once went on to plan the place from here)
+        raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
+
+    def _plan_place(self, pick: ArmPlan, name: str, width: float, opening: float,
+                    place_xy: np.ndarray) -> ArmPlan | PlanningFailure:
+        """Look at the place point and plan setting the held object down there, against
+        what the head camera sees on the top now (the held object and the robot cut out)."""
+        self._set_head(self._look_tilt(np.array([*place_xy, self.goal_top.top])))
+        frame = self._render("head")
+        X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
+        intrinsics = camera_intrinsics(self.station.camera_configs["head"])
+        robot = self._robot_mask(frame)
+        cloud = depth_to_cloud(np.where(robot, np.inf, frame.depth), intrinsics,
+                               stride=2).transformed(X_WC).points
+        X_WT = self._tcp_pose()
+        keep = ((np.linalg.norm(cloud - X_WT.translation(), axis=1) > 0.25)
+                & (cloud[:, 2] > self.goal_top.top + 0.01))
+        keep &= np.linalg.norm(cloud[:, :2] - place_xy, axis=1) < 1.2
+        seen = without_held_object(cloud[keep], held_in_new_scene(pick.held, X_WT).points)
+        placement = RobotPlacement.mobile(*self.base_pose(), self._head_tilt())
+        with self._phase("motion_planning"):
+            scene = place_scene(placement, self.known, seen, X_WC[:3, 3])
+            q_now = self.arm_q()
+            X_WG_now = scene.tcp_pose(scene.full_q(q_now, width))
+            held = held_in_new_scene(pick.held, X_WG_now)
+            plan = plan_place(scene, q_now, width, opening, held, place_xy, self.goal_top.top,
+                              STOW, self._arm_limits(scene), self.rng)
+        self._event("place_plan", object=name, ok=not isinstance(plan, PlanningFailure),
+                    place_xy=[round(float(v), 3) for v in place_xy],
+                    reason=plan.reason if isinstance(plan, PlanningFailure) else "")
+        return plan
 
     def _carry_planner(self, pick: ArmPlan, pose: np.ndarray, radius: float,
                        seen: np.ndarray) -> CarryPlanner:
@@ -1208,6 +1291,14 @@ def _spare_first(candidates: list[Candidate]) -> list[Candidate]:
     when every one is needed later (or there are none)."""
     spare = [c for c in candidates if not c.needed_later]
     return spare + [c for c in candidates if c.needed_later] if spare else []
+
+
+def _merged(earlier: list[Candidate], seen: list[Candidate]) -> list[Candidate]:
+    """Candidates from several views, one per object: a later view's sighting replaces an
+    earlier one within MATCH_RADIUS of it."""
+    kept = [c for c in earlier
+            if all(np.linalg.norm(c.centroid - n.centroid) >= MATCH_RADIUS for n in seen)]
+    return kept + list(seen)
 
 
 def _nearest(candidates: list[Candidate], xyz: np.ndarray, name: str) -> Candidate | None:

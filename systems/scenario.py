@@ -341,6 +341,10 @@ class ExecutorConfig:
     # no arm path exists) from the current one: the base moves round the target, facing
     # along the out-of-reach grasps first (planning.grasp.alternative_standoffs).
     max_standoffs: int = 2
+    # Other place points tried on the goal top when no collision-free arm motion sets the
+    # held object down at the first (the base drives to each); the object is let go and the
+    # next one tried only after these.
+    place_retries: int = 1
     # Look around when nothing scores above the threshold: base turns of this step, at
     # most this many extra views.
     look_around_views: int = 7
@@ -352,6 +356,8 @@ class ExecutorConfig:
     # Score a chosen object needs when it is seen again from the viewpoint and before each
     # grasp (tracking, not choosing: the choice was made at the perception threshold). A
     # learned model scores one object differently from another view; at most the threshold.
+    # Also what a hint (above the threshold beyond the decision range) needs when seen again
+    # from near (docs/executor.md).
     refind_threshold: float = 0.5
     # Grasp success: the object lifted at least this much above where it stood, held so long.
     lift_check: float = 0.10
@@ -629,6 +635,7 @@ def _validate_executor(scenario: Scenario, source: str) -> None:
     _require(0 <= ex.look_around_views <= 16, source, "executor.look_around_views",
              "must be 0 to 16")
     _require(0 <= ex.max_standoffs <= 6, source, "executor.max_standoffs", "must be 0 to 6")
+    _require(0 <= ex.place_retries <= 4, source, "executor.place_retries", "must be 0 to 4")
     _require(0 <= ex.search_surfaces <= 16, source, "executor.search_surfaces", "must be 0 to 16")
     for name in ("look_around_step_deg", "lift_check", "hold_seconds", "grasp_reach",
                  "max_subtask_sim_s"):

@@ -18,8 +18,8 @@ from planning.obstacles import ObstacleBox
 from systems import ScenarioError, load_scenario
 from systems.commands import RobotCommandSource, hold, ramp
 from systems.episode import run_episode
-from systems.executor import (Candidate, _nearest, _spare_first, _tried_before, lifted_and_held,
-                              over_surface)
+from systems.executor import (Candidate, _merged, _nearest, _spare_first, _tried_before,
+                              lifted_and_held, over_surface)
 from systems.furniture import Surface
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
@@ -304,6 +304,87 @@ def test_objects_a_later_sub_task_needs_come_last_or_not_at_all():
     assert _spare_first([]) == []
 
 
+def test_what_views_found_for_later_sub_tasks_is_remembered_by_place():
+    """Seed 9: one view found the mug for "drink coffee" (0.86), the next, from elsewhere,
+    scored it below the threshold for it and found the pencil cup instead (0.72). Both are
+    needed later; the one taken for "hold pens" is the one the later sub-task can best
+    spare: the pencil cup, though the mug scored higher for "hold pens"."""
+    from types import SimpleNamespace
+
+    from perception.affordance import Detection
+    from systems.executor import Executor
+
+    coffee = "drink coffee with something"
+    robot = SimpleNamespace(_later=[coffee], _later_seen=[], _already_placed=lambda xyz: False)
+    mug_at, cup_at = np.array([0.81, -0.77, 0.8]), np.array([0.74, -0.08, 0.81])
+    Executor._remember_later(robot, coffee, mug_at, 0.86)
+    Executor._remember_later(robot, coffee, mug_at + 0.02, 0.61)  # the same mug, lower
+    Executor._remember_later(robot, coffee, cup_at, 0.72)
+    remembered = [(task, score) for task, _, score in robot._later_seen]
+    assert remembered == [(coffee, 0.86), (coffee, 0.72)]
+    assert Executor._remembered_for(robot, mug_at + 0.05) == [coffee]
+    assert Executor._remembered_for(robot, np.array([2.0, 1.0, 0.8])) == []
+
+    def candidate(name: str, xyz: np.ndarray, score: float) -> Candidate:
+        return Candidate(Detection((0, 0, 1, 1), np.zeros((4, 4), bool), score), xyz,
+                         np.zeros((0, 3)), name, name, (coffee,))
+    mug, pencil_cup = candidate("mug_1", mug_at, 0.872), candidate("pencil_cup_1", cup_at, 0.814)
+    ordered = sorted([mug, pencil_cup], key=lambda c: Executor._left_for_later(robot, c),
+                     reverse=True)
+    assert ordered == [pencil_cup, mug]
+    assert Executor._left_for_later(robot, pencil_cup) == pytest.approx(0.814 + 0.86)
+    Executor._forget_later(robot, mug_at)  # the mug was taken after all
+    assert Executor._left_for_later(robot, pencil_cup) == pytest.approx(0.814)
+    assert _merged([mug, pencil_cup], [candidate("mug_1", mug_at + 0.01, 0.7)])[0] is pencil_cup
+    assert len(_merged([mug], [pencil_cup])) == 2
+
+
+def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
+    """Seed 0's pencil cup scored 0.75 for "hold pens" from 2.4 m (a hint, beyond the
+    decision range) and 0.65 from the table: it is chosen there. A detection of that score
+    anywhere else is not, and without hints the threshold holds."""
+    from types import SimpleNamespace
+
+    from perception.affordance import Detection
+    from systems.cameras import CameraFrame
+    from systems.executor import Executor
+
+    shape = (8, 8)
+    where = {0.65: np.array([1.19, -0.73, 0.81]), 0.6: np.array([0.8, -0.2, 0.8])}
+
+    def detection(score: float) -> Detection:
+        return Detection((0, 0, 2, 2), np.ones(shape, bool), score)
+
+    def perceive(hints: list, scores: list[float]) -> list:
+        events = []
+        robot = SimpleNamespace(
+            _hints=hints, threshold=0.7, decision_range=1.5, _later=[],
+            config=SimpleNamespace(refind_threshold=0.5),
+            backend=SimpleNamespace(predict=lambda rgb, task: [detection(s) for s in scores]),
+            station=SimpleNamespace(camera_pose=lambda name, context: SimpleNamespace(
+                GetAsMatrix4=lambda: np.block([[np.eye(3), np.array([[1.2], [-1.4], [1.1]])],
+                                               [np.zeros((1, 3)), np.ones((1, 1))]]))),
+            _render=lambda camera: CameraFrame("head", 3, 0.0, np.zeros((*shape, 4), np.uint8),
+                                               np.ones(shape), np.zeros(shape, np.int16)),
+            _robot_mask=lambda frame: np.zeros(shape, bool), _plant_context=lambda: None,
+            _world_points=lambda frame, d, X_WC, learned: np.tile(where.get(d.score, where[0.6]),
+                                                                   (40, 1)),
+            _identify=lambda label, mask: ("pencil_cup_1", "pencil_cup"),
+            _already_placed=lambda xyz: False, _remembered_for=lambda xyz: [],
+            _save_overlay=lambda frame, task, detections: "",
+            _event=lambda kind, **fields: events.append(fields))
+        _, candidates = Executor._perceive(robot, "hold pens with something", set())
+        return candidates, events
+
+    hint = [where[0.65] + np.array([0.03, 0.02, 0.0])]
+    found, events = perceive(hint, [0.65, 0.6])
+    assert [c.detection.score for c in found] == [0.65] and found[0].confirms_hint
+    assert events[0]["candidates"][0]["confirms_hint"] is True
+    assert perceive([], [0.65, 0.6])[0] == []
+    found, _ = perceive(hint, [0.8, 0.65])
+    assert [(c.detection.score, c.confirms_hint) for c in found] == [(0.8, False), (0.65, True)]
+
+
 def test_a_far_detection_marks_the_surface_it_stands_on() -> None:
     # A table top turned 90 degrees: 1.2 m long along world y, 0.6 m deep along x.
     table = Surface("table", 0, (0.9, -0.6, 0.75), math.pi / 2, (0.6, 0.3), math.inf)
@@ -319,6 +400,7 @@ def test_a_far_detection_marks_the_surface_it_stands_on() -> None:
     ("{executor: {grasp_mode: glue}}", "executor.grasp_mode"),
     ("{executor: {max_objects: 0}}", "executor.max_objects"),
     ("{executor: {max_standoffs: -1}}", "executor.max_standoffs"),
+    ("{executor: {place_retries: 5}}", "executor.place_retries"),
     ("{executor: {refind_threshold: 0}}", "executor.refind_threshold"),
     ("{perception: !AffordXPerception {decision_range: -1}}", "perception.decision_range"),
     ("{perception: !AffordXPerception {tiles: 0}}", "perception.tiles"),
@@ -528,6 +610,59 @@ def test_an_object_gone_from_the_fingers_ends_the_attempt_as_dropped():
     assert failure.value.reason == ("the object slipped out of the fingers on the way to the "
                                     "place pose (the fingers closed from 0.0048 to 0.0000 m, "
                                     "their command 0.0000 m)")
+
+
+def test_a_place_no_arm_motion_reaches_is_retried_at_another_point_clear_of_it():
+    """Seed 8's pencil cup found every IK solution at its place point in collision on the way
+    down; it was let go and the mug "drink coffee" needed was taken for "hold pens". The
+    robot now carries it to another point, the failed one counted as occupied, and only
+    after ``place_retries`` such tries is the attempt a failure."""
+    from types import SimpleNamespace
+
+    from planning.failures import PlanningFailure
+    from systems.executor import Executor, SubTaskFailure
+
+    def stand_in(retries: int, plans: list) -> SimpleNamespace:
+        log = SimpleNamespace(spots=[], events=[], segments=[])
+        spots = iter([(np.zeros(3), np.array([2.6, 0.62])), (np.ones(3), np.array([2.3, 0.62])),
+                      (np.ones(3), np.array([2.0, 0.62]))])
+
+        def place_spot(planner, radius, occupied):
+            log.spots.append(occupied.copy())
+            return next(spots)
+
+        robot = SimpleNamespace(
+            config=SimpleNamespace(place_retries=retries),
+            placed=[("phone_1", np.array([2.4, 1.0]))],
+            station=SimpleNamespace(attachment=None),
+            base_pose=lambda: np.zeros(3), _carry_planner=lambda *a: "planner",
+            _place_spot=place_spot,
+            _carry_to=lambda planner, goal: None, _check_still_held=lambda where: None,
+            _plan_place=lambda pick, name, width, opening, xy: plans.pop(0),
+            _event=lambda kind, **fields: log.events.append(kind),
+            _run_segment=lambda segment: log.segments.append(segment),
+            _gripper=lambda width, seconds: None, _finger_opening=lambda: 0.05,
+            _advance=lambda seconds: None)
+        return robot, log
+
+    pick = SimpleNamespace(grasp=SimpleNamespace(width=0.08, opening=0.1))
+    stuck = PlanningFailure("unreachable", "every IK solution for the pose is in collision")
+    plan = SimpleNamespace(segments=["preplace", "lower", "retreat", "stow"])
+    robot, log = stand_in(1, [stuck, plan])
+    Executor._carry_and_place(robot, pick, "pencil_cup_1", 0.05, np.zeros((0, 3)))
+    assert log.events == ["place_retry"]
+    assert log.segments == ["preplace", "lower", "retreat", "stow"]
+    assert len(log.spots[0]) == 1  # the phone placed before
+    np.testing.assert_allclose(log.spots[1], [[2.4, 1.0], [2.6, 0.62]])  # and the failed point
+
+    robot, log = stand_in(1, [stuck, stuck])
+    with pytest.raises(SubTaskFailure) as failure:
+        Executor._carry_and_place(robot, pick, "pencil_cup_1", 0.05, np.zeros((0, 3)))
+    assert failure.value.kind == "unreachable" and len(log.spots) == 2 and not log.segments
+    robot, log = stand_in(0, [stuck])
+    with pytest.raises(SubTaskFailure):
+        Executor._carry_and_place(robot, pick, "pencil_cup_1", 0.05, np.zeros((0, 3)))
+    assert len(log.spots) == 1 and log.events == []
 
 
 def test_a_detection_on_no_object_ends_the_attempt_before_any_motion():
