@@ -167,6 +167,27 @@ def test_incompatible_metadata_is_one_line(tiny_checkpoint: Path, tmp_path: Path
     assert "\n" not in str(info.value) and "x." in str(info.value)
 
 
+def test_the_left_out_neighbourhood_never_reads_the_task_itself(tiny_checkpoint: Path) -> None:
+    """benchmarks/unseen_neighbourhood.py: a seen task stands in for an unseen one only if
+    its own bank row is not among its neighbours."""
+    from types import SimpleNamespace
+
+    from benchmarks.unseen_neighbourhood import left_out_neighbourhood
+
+    model = AffordX.from_checkpoint(tiny_checkpoint, unseen_neighbours=1)
+    model.task_embeddings = np.eye(3, 384, dtype=np.float32)
+    model.bank_tasks = ["a with something", "b with something", "c with something"]
+    own = np.zeros(384, np.float32)
+    own[:3] = [0.9, 0.4, 0.1]
+    model.text = SimpleNamespace(sentence_embeddings=lambda texts: np.stack([own] * len(texts)))
+    words = np.eye(3, 384, dtype=np.float32)[::-1].copy()  # first words: c nearest to a's
+    np.testing.assert_allclose(left_out_neighbourhood(model, "a with something", "own", words), own)
+    np.testing.assert_allclose(left_out_neighbourhood(model, "a with something", "sentence", words),
+                               np.eye(3, 384)[1], atol=1e-6)  # b: a itself is left out
+    np.testing.assert_allclose(left_out_neighbourhood(model, "a with something", "verb_mix", words),
+                               np.eye(3, 384)[2], atol=1e-6)  # c: 0.5 x 0.1 + 0.5 x 0.9
+
+
 def test_an_unseen_task_reads_as_the_weighted_mean_of_its_nearest_seen_tasks(tiny_checkpoint: Path) -> None:
     model = AffordX.from_checkpoint(tiny_checkpoint, unseen_neighbours=2)
     seen = np.eye(3, 384, dtype=np.float32)  # three seen tasks, orthogonal embeddings
