@@ -7,8 +7,8 @@ Only SimAff's test split holds unseen tasks, so a rule for drawing an unseen tas
 (``AffordX.seen_neighbourhood``) cannot be chosen there without tuning on the test. This
 measures rules on seen tasks instead, leaving each task out: every image's task is read as
 the softmax(cosine / 0.1)-weighted mean of the embeddings of its 5 most similar *other* bank
-tasks (the model's ``unseen_temperature`` and ``unseen_neighbours``), and the split is scored as ``afx evaluate``
-scores it (box and mask mAP@0.5, the preferred category as the positive). Rules:
+tasks (the model's ``unseen_temperature`` and ``unseen_neighbours``), and the split is scored
+as ``afx evaluate`` scores it (box and mask mAP@0.5, the preferred category as the positive). Rules:
 
 - ``own``: the task's own embedding (what a seen task gets; the ceiling);
 - ``sentence``: neighbours by the cosine of the whole task sentences (the shipped rule);
@@ -68,7 +68,8 @@ def main() -> None:
     eval_set = load_eval_set(args.data, args.split, args.limit or None)
     model = AffordX.from_checkpoint(args.checkpoint)
     if model.task_embeddings is None or model.refiner is None:
-        raise SystemExit(f"{args.checkpoint}: needs a memory bank with task embeddings and a refiner")
+        raise SystemExit(f"{args.checkpoint}: needs a memory bank with task embeddings and a "
+                         "refiner")
     first_words = model.text.sentence_embeddings([t.split()[0] for t in model.bank_tasks])
     figures = {}
     for rule in args.rules:
@@ -83,7 +84,8 @@ def main() -> None:
         model.task_embedding = text_input  # the refiner's text input, for this rule
         report, _ = evaluate(eval_set, model)
         figures[rule] = {"map50_box": report["map50_box"], "map50_mask": report["map50_mask"]}
-    table = Table(title=f"{args.data} ({args.split}, {len(eval_set.images)} images), each task left out")
+    table = Table(title=f"{args.data} ({args.split}, {len(eval_set.images)} images), "
+                        "each task left out")
     for column in ("rule", "mAP@0.5 box", "mAP@0.5 mask"):
         table.add_column(column, justify="left" if column == "rule" else "right")
     for rule, row in figures.items():
