@@ -210,10 +210,6 @@ class Executor:
         self.rng = np.random.default_rng(scenario.random_seed)
         self.placed: list[tuple[str, np.ndarray]] = []  # (object name, world xy)
         self._later: list[str] = []  # the tasks of the sub-tasks still to come
-        # What views found for the later sub-tasks: (task, world xyz, best score). A mug that
-        # one view finds for "drink coffee" is still needed by it when the next view, from
-        # elsewhere, scores it below the threshold for that task.
-        self._later_seen: list[tuple[str, np.ndarray, float]] = []
         self._closed_opening = 0.0  # finger opening once closed on the object held
         self._squeeze = SQUEEZE  # how far past the contact the fingers were commanded
         self.frames = 0
@@ -490,16 +486,9 @@ class Executor:
             for found in above_threshold(off_the_robot(self.backend.predict(rgb, later), robot),
                                          self.threshold):
                 name, _ = self._identify(frame.label, found.mask)
-                points = self._world_points(frame, found, X_WC, learned_masks)
-                if len(points) >= MIN_OBJECT_POINTS:
-                    self._remember_later(later, np.median(points, axis=0), found.score)
                 for candidate in candidates:
-                    if name and candidate.name == name and later not in candidate.needed_later:
+                    if name and candidate.name == name:
                         candidate.needed_later += (later,)
-        for candidate in candidates if choosing else ():  # and what earlier views found
-            for later in self._remembered_for(candidate.centroid):
-                if later not in candidate.needed_later:
-                    candidate.needed_later += (later,)
         overlay = self._save_overlay(frame, task, detections)
         self._event("perception", task=task, frame=frame.index,
                     detections=[{"score": round(d.score, 3), "category": d.category,
@@ -526,36 +515,6 @@ class Executor:
         depth = np.where(detection.mask, frame.depth, np.inf)
         points = depth_to_cloud(depth, intrinsics).transformed(X_WC).points
         return drop_known(points, self.known, ON_FURNITURE_MARGIN) if learned_mask else points
-
-    def _remember_later(self, task: str, xyz: np.ndarray, score: float) -> None:
-        """Note that a view found something at ``xyz`` for the later sub-task ``task``
-        (one entry per task and place, with its best score)."""
-        for k, (seen_task, where, best) in enumerate(self._later_seen):
-            if seen_task == task and np.linalg.norm(where - xyz) < MATCH_RADIUS:
-                self._later_seen[k] = (task, xyz, max(best, score))
-                return
-        self._later_seen.append((task, xyz, score))
-
-    def _remembered_for(self, xyz: np.ndarray) -> list[str]:
-        """The later sub-tasks some view found the object at ``xyz`` for."""
-        return [task for task, where, _ in self._later_seen
-                if task in self._later and np.linalg.norm(where - xyz) < MATCH_RADIUS]
-
-    def _forget_later(self, xyz: np.ndarray) -> None:
-        """The object that stood at ``xyz`` is gone (placed at the goal)."""
-        self._later_seen = [entry for entry in self._later_seen
-                            if np.linalg.norm(entry[1] - xyz) >= MATCH_RADIUS]
-
-    def _left_for_later(self, candidate: Candidate) -> float:
-        """Its score for this sub-task plus, for each later one, the best score a view gave
-        some other object for it: what taking ``candidate`` leaves the rest of the goal."""
-        total = candidate.detection.score
-        for later in self._later:
-            total += max((score for task, where, score in self._later_seen
-                          if task == later and not self._already_placed(where)
-                          and np.linalg.norm(where - candidate.centroid) >= MATCH_RADIUS),
-                         default=0.0)
-        return total
 
     def _save_overlay(self, frame: CameraFrame, task: str,
                       detections: list[Detection]) -> str:
@@ -611,21 +570,16 @@ class Executor:
                 found, more = self._look_around(task, exclude)
                 if found:
                     return found
-                fallback = _merged(fallback, more)
+                fallback = fallback or more
             except SubTaskFailure as failure:
                 self._event("look_around", view=0, turned=False, reason=failure.reason)
         found, more = self._search_surfaces(task, exclude)
         if found:
             return found
-        fallback = _merged(fallback, more)
+        fallback = fallback or more
         if fallback:
-            # Every candidate is needed later: take the one whose loss the later sub-tasks
-            # can best make up (seed 9 took the mug for "hold pens" over the pencil cup, and
-            # "drink coffee" was left the pencil cup).
-            fallback.sort(key=self._left_for_later, reverse=True)
             self._event("needed_later_taken", task=task, object=fallback[0].name,
-                        needed_by=list(fallback[0].needed_later),
-                        left_for_later=round(self._left_for_later(fallback[0]), 3))
+                        needed_by=list(fallback[0].needed_later))
         return fallback
 
     def _look_around(self, task: str, exclude: set[str]
@@ -653,7 +607,7 @@ class Executor:
             found = _spare_first(candidates)
             if found:
                 return found, []
-            fallback = _merged(fallback, candidates)
+            fallback = fallback or candidates
         return [], fallback
 
     def _search_surfaces(self, task: str, exclude: set[str]
@@ -687,7 +641,7 @@ class Executor:
                 found = _spare_first(candidates)
                 if found:
                     return found, []
-                fallback = _merged(fallback, candidates)
+                fallback = fallback or candidates
         return [], fallback
 
     def _refind(self, task: str, choice: Candidate, target_xyz: np.ndarray, first_look: bool,
@@ -967,7 +921,6 @@ class Executor:
         if not outcome.place:
             raise SubTaskFailure("place", "the object does not rest on the goal top")
         self.placed.append((choice.name, self.object_pose(choice.name).translation()[:2].copy()))
-        self._forget_later(choice.centroid)
 
     def _drive_to_viewpoint(self, target_xyz: np.ndarray, why: str = "viewpoint") -> None:
         """Drive to where the head camera sees the target from ``standoff_distance`` and look
@@ -1291,14 +1244,6 @@ def _spare_first(candidates: list[Candidate]) -> list[Candidate]:
     when every one is needed later (or there are none)."""
     spare = [c for c in candidates if not c.needed_later]
     return spare + [c for c in candidates if c.needed_later] if spare else []
-
-
-def _merged(earlier: list[Candidate], seen: list[Candidate]) -> list[Candidate]:
-    """Candidates from several views, one per object: a later view's sighting replaces an
-    earlier one within MATCH_RADIUS of it."""
-    kept = [c for c in earlier
-            if all(np.linalg.norm(c.centroid - n.centroid) >= MATCH_RADIUS for n in seen)]
-    return kept + list(seen)
 
 
 def _nearest(candidates: list[Candidate], xyz: np.ndarray, name: str) -> Candidate | None:

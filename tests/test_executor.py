@@ -18,8 +18,8 @@ from planning.obstacles import ObstacleBox
 from systems import ScenarioError, load_scenario
 from systems.commands import RobotCommandSource, hold, ramp
 from systems.episode import run_episode
-from systems.executor import (Candidate, _merged, _nearest, _spare_first, _tried_before,
-                              lifted_and_held, over_surface)
+from systems.executor import (Candidate, _nearest, _spare_first, _tried_before, lifted_and_held,
+                              over_surface)
 from systems.furniture import Surface
 from systems.grasp_modes import attach, deactivate_all, release
 from systems.layout import resolve_layout
@@ -304,41 +304,6 @@ def test_objects_a_later_sub_task_needs_come_last_or_not_at_all():
     assert _spare_first([]) == []
 
 
-def test_what_views_found_for_later_sub_tasks_is_remembered_by_place():
-    """Seed 9: one view found the mug for "drink coffee" (0.86), the next, from elsewhere,
-    scored it below the threshold for it and found the pencil cup instead (0.72). Both are
-    needed later; the one taken for "hold pens" is the one the later sub-task can best
-    spare: the pencil cup, though the mug scored higher for "hold pens"."""
-    from types import SimpleNamespace
-
-    from perception.affordance import Detection
-    from systems.executor import Executor
-
-    coffee = "drink coffee with something"
-    robot = SimpleNamespace(_later=[coffee], _later_seen=[], _already_placed=lambda xyz: False)
-    mug_at, cup_at = np.array([0.81, -0.77, 0.8]), np.array([0.74, -0.08, 0.81])
-    Executor._remember_later(robot, coffee, mug_at, 0.86)
-    Executor._remember_later(robot, coffee, mug_at + 0.02, 0.61)  # the same mug, lower
-    Executor._remember_later(robot, coffee, cup_at, 0.72)
-    remembered = [(task, score) for task, _, score in robot._later_seen]
-    assert remembered == [(coffee, 0.86), (coffee, 0.72)]
-    assert Executor._remembered_for(robot, mug_at + 0.05) == [coffee]
-    assert Executor._remembered_for(robot, np.array([2.0, 1.0, 0.8])) == []
-
-    def candidate(name: str, xyz: np.ndarray, score: float) -> Candidate:
-        return Candidate(Detection((0, 0, 1, 1), np.zeros((4, 4), bool), score), xyz,
-                         np.zeros((0, 3)), name, name, (coffee,))
-    mug, pencil_cup = candidate("mug_1", mug_at, 0.872), candidate("pencil_cup_1", cup_at, 0.814)
-    ordered = sorted([mug, pencil_cup], key=lambda c: Executor._left_for_later(robot, c),
-                     reverse=True)
-    assert ordered == [pencil_cup, mug]
-    assert Executor._left_for_later(robot, pencil_cup) == pytest.approx(0.814 + 0.86)
-    Executor._forget_later(robot, mug_at)  # the mug was taken after all
-    assert Executor._left_for_later(robot, pencil_cup) == pytest.approx(0.814)
-    assert _merged([mug, pencil_cup], [candidate("mug_1", mug_at + 0.01, 0.7)])[0] is pencil_cup
-    assert len(_merged([mug], [pencil_cup])) == 2
-
-
 def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
     """Seed 0's pencil cup scored 0.75 for "hold pens" from 2.4 m (a hint, beyond the
     decision range) and 0.65 from the table: it is chosen there. A detection of that score
@@ -370,7 +335,7 @@ def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
             _world_points=lambda frame, d, X_WC, learned: np.tile(where.get(d.score, where[0.6]),
                                                                    (40, 1)),
             _identify=lambda label, mask: ("pencil_cup_1", "pencil_cup"),
-            _already_placed=lambda xyz: False, _remembered_for=lambda xyz: [],
+            _already_placed=lambda xyz: False,
             _save_overlay=lambda frame, task, detections: "",
             _event=lambda kind, **fields: events.append(fields))
         _, candidates = Executor._perceive(robot, "hold pens with something", set())
