@@ -29,7 +29,7 @@ from rich.console import Console
 from rich.table import Table
 
 from perception.affordx.evaluate import evaluate, load_eval_set
-from perception.affordx.inference import DEFAULT_CHECKPOINT, AffordX
+from perception.affordx.inference import DEFAULT_CHECKPOINT, AffordX, neighbourhood_mean
 from perception.affordx.text import pronoun_prompt
 from perception.knowledge.model import normalize_task
 
@@ -50,10 +50,8 @@ def left_out_neighbourhood(model: AffordX, task: str, rule: str,
     similarity = similarity.copy()
     if normalize_task(task) in names:
         similarity[names.index(normalize_task(task))] = -np.inf
-    nearest = np.argsort(-similarity)[:model.unseen_neighbours]
-    weights = np.exp((similarity[nearest] - similarity[nearest[0]]) / model.unseen_temperature)
-    mean = (weights / weights.sum()) @ model.task_embeddings[nearest]
-    return (mean / np.linalg.norm(mean)).astype(own.dtype)
+    return neighbourhood_mean(similarity, model.task_embeddings, model.unseen_neighbours,
+                              model.unseen_temperature).astype(own.dtype)
 
 
 def main() -> None:

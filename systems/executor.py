@@ -1105,7 +1105,6 @@ class Executor:
                 self._straight_base(back)
             self._drive(base_goal, planner, why="carry", rate_scale=CARRY_RATE_SCALE)
             return
-        # (the break above once went on to plan the place from here)
         raise SubTaskFailure("no_base_path", "no carry path from here to the goal")
 
     def _plan_place(self, pick: ArmPlan, name: str, width: float, opening: float,

@@ -57,6 +57,16 @@ MASK_QUERY_IOU = 0.5  # a dense detection borrows a query's mask when their boxe
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "assets" / "affordx" / "slim.safetensors"
 
 
+def neighbourhood_mean(similarity: np.ndarray, embeddings: np.ndarray, count: int,
+                       temperature: float) -> np.ndarray:
+    """The unit softmax(similarity / temperature)-weighted mean of the ``count`` rows of
+    ``embeddings`` most similar (by ``similarity``, one value per row)."""
+    nearest = np.argsort(-similarity)[:count]
+    weights = np.exp((similarity[nearest] - similarity[nearest[0]]) / temperature)
+    mean = (weights / weights.sum()) @ embeddings[nearest]
+    return mean / np.linalg.norm(mean)
+
+
 def resolve_device(device: str) -> torch.device:
     if device == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -325,11 +335,8 @@ class AffordX:
         seen = key in self.refiner_tasks if self.refiner_tasks else key in self.bank.centres
         if self.unseen_neighbours < 1 or self.task_embeddings is None or seen:
             return own
-        similarity = self.task_embeddings @ own
-        nearest = np.argsort(-similarity)[: self.unseen_neighbours]
-        weights = np.exp((similarity[nearest] - similarity[nearest[0]]) / self.unseen_temperature)
-        mean = (weights / weights.sum()) @ self.task_embeddings[nearest]
-        return (mean / np.linalg.norm(mean)).astype(own.dtype)
+        return neighbourhood_mean(self.task_embeddings @ own, self.task_embeddings,
+                                  self.unseen_neighbours, self.unseen_temperature).astype(own.dtype)
 
     def _refined_detections(self, out: dict, i: int, rgb: np.ndarray, task: str) -> list[Detection]:
         size = rgb.shape[:2]
