@@ -222,6 +222,26 @@ def test_three_candidate_protocol_is_recognised_and_scores_top1(three_dataset: P
     report, _ = evaluate(eval_set, Timid(eval_set.knowledge_base))
     assert report["top1"]["all"]["success"] == 100.0
     assert report["top1"]["all"]["success_at_threshold"] == 50.0 and report["top1_threshold"] == 0.7
+
+    class ReciprocalRank(AnnotationOracle):
+        """Right every time, scoring the serving object sqrt(1 / rank): the refiner's best
+        under 1 / rank targets, so only ranks 1 and 2 reach 0.7."""
+
+        def predict(self, rgb, task):
+            return [Detection(d.box, d.mask, (1.0 / self.knowledge_base.rank(task, d.category)) ** 0.5,
+                              d.category) for d in super().predict(rgb, task)]
+
+    ranks = [next(a["task_rank"] for a in im.annotations if a["task_rank"] > 0) for im in eval_set.images]
+    report, _ = evaluate(eval_set, ReciprocalRank(eval_set.knowledge_base))
+    rows = report["top1"]
+    assert (rows["rank_1_target"]["images"], rows["rank_2_target"]["images"],
+            rows["rank_3_plus_target"]["images"]) == (ranks.count(1), ranks.count(2),
+                                                      sum(r >= 3 for r in ranks))
+    assert rows["rank_3_plus_target"]["images"] > 0
+    assert rows["rank_3_plus_target"]["success"] == 100.0
+    assert rows["rank_3_plus_target"]["success_at_threshold"] == 0.0
+    for name in ("rank_1_target", "rank_2_target"):
+        assert rows[name]["success_at_threshold"] in (None, 100.0), name
     # The same dataset read as an ordinary one scores preferred objects only.
     assert load_eval_set(three_dataset, protocol="coco").protocol == "coco"
 

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from PIL import Image
@@ -53,6 +53,16 @@ POSITIVES: dict[str, Callable[[dict], bool]] = {
     "coco": lambda a: bool(a["preferred"]),
     THREE_CANDIDATES: lambda a: int(a["task_rank"]) > 0,
 }
+
+
+class TopOne(NamedTuple):
+    """One three-candidate image's top-1 outcome."""
+
+    task: str
+    hit: bool  # the top detection lies on the serving object (IoU >= 0.5)
+    target_held_out: bool  # the serving object's category is held out of training
+    confident: bool  # the top score is at or above the executor's threshold
+    target_rank: int  # the serving category's preference rank for the task (1: the preferred)
 
 
 class EvaluationError(ValueError):
@@ -268,8 +278,7 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
     positive = POSITIVES[eval_set.protocol]
     tallies: dict[str, _TaskTally] = {}
     results: list[dict] = []
-    # (task, hit, target category held out, top score at or above the executor's threshold)
-    top1: list[tuple[str, bool, bool, bool]] = []
+    top1: list[TopOne] = []
     held = set(eval_set.knowledge_base.held_out_categories)
     started = time.perf_counter()
     for image, detections in _predictions(eval_set, backend, batch_size, prompt):
@@ -277,9 +286,11 @@ def evaluate(eval_set: EvalSet, backend: AffordanceBackend, *, progress: Callabl
         iou = _score_image(image, entries, [d.mask for d in detections], positive,
                            tallies.setdefault(image.task, _TaskTally()), max_dets)
         if iou is not None:
-            target_held = any(positive(a) and a["category"] in held for a in image.annotations)
+            targets = [a for a in image.annotations if positive(a)]
             confident = max((e["score"] for e in entries), default=0.0) >= DEFAULT_SCORE_THRESHOLD
-            top1.append((image.task, iou >= IOU_THRESHOLD, target_held, confident))
+            top1.append(TopOne(image.task, iou >= IOU_THRESHOLD,
+                               any(a["category"] in held for a in targets), confident,
+                               min(int(a["task_rank"]) for a in targets)))
         if keep_results:
             results += entries
         if progress is not None:
@@ -331,22 +342,29 @@ def _round(value: float | None) -> float | None:
     return None if value is None else round(value, 4)
 
 
-def _top1_table(top1: list[tuple[str, bool, bool, bool]], kb: KnowledgeBase) -> dict:
-    """Top-1 success (percent of images) overall, per task selector and for held-out targets;
-    ``success_at_threshold`` also asks the top detection to score at least the executor's
-    threshold (0.7, the paper's), as the robot acts only on such a detection."""
-    def rate(items):
+def _top1_table(top1: list[TopOne], kb: KnowledgeBase) -> dict:
+    """Top-1 success (percent of images) overall, per task selector, for held-out targets and
+    by the serving object's preference rank; ``success_at_threshold`` also asks the top
+    detection to score at least the executor's threshold (0.7, the paper's), as the robot acts
+    only on such a detection. The rank rows show whether a serving object that is not the
+    task's preferred category can still pass that threshold (a backend trained towards
+    1 / rank cannot, much: sqrt(1/2) = 0.71 at best)."""
+    def rate(items: list[TopOne]) -> dict:
         if not items:
             return {"images": 0, "success": None, "success_at_threshold": None}
         return {"images": len(items),
-                "success": _round(100.0 * sum(t[1] for t in items) / len(items)),
-                "success_at_threshold": _round(100.0 * sum(t[1] and t[3] for t in items) / len(items))}
+                "success": _round(100.0 * sum(t.hit for t in items) / len(items)),
+                "success_at_threshold": _round(100.0 * sum(t.hit and t.confident for t in items)
+                                               / len(items))}
 
     table = {"all": rate(top1)}
     for selector in SPLIT_SELECTORS:
         names = set(kb.task_names(selector))
-        table[selector] = rate([t for t in top1 if t[0] in names])
-    table["held_out_target"] = rate([t for t in top1 if t[2]])
+        table[selector] = rate([t for t in top1 if t.task in names])
+    table["held_out_target"] = rate([t for t in top1 if t.target_held_out])
+    table["rank_1_target"] = rate([t for t in top1 if t.target_rank == 1])
+    table["rank_2_target"] = rate([t for t in top1 if t.target_rank == 2])
+    table["rank_3_plus_target"] = rate([t for t in top1 if t.target_rank >= 3])
     return table
 
 
