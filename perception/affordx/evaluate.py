@@ -347,8 +347,8 @@ def _top1_table(top1: list[TopOne], kb: KnowledgeBase) -> dict:
     by the serving object's preference rank; ``success_at_threshold`` also asks the top
     detection to score at least the executor's threshold (0.7, the paper's), as the robot acts
     only on such a detection. The rank rows show whether a serving object that is not the
-    task's preferred category can still pass that threshold (a backend trained towards
-    1 / rank cannot, much: sqrt(1/2) = 0.71 at best)."""
+    task's preferred category can still pass that threshold: a score trained towards
+    sqrt(1 / rank) reaches 0.71 at rank 2 and 0.58 at rank 3."""
     def rate(items: list[TopOne]) -> dict:
         if not items:
             return {"images": 0, "success": None, "success_at_threshold": None}
