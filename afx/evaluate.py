@@ -83,4 +83,8 @@ def evaluate(
         out.print(f"  with the top detection at {report['top1_threshold']} or more (what the robot acts on): " +
                   ", ".join(f"{name} {_figure(row['success_at_threshold'])} %"
                             for name, row in report["top1"].items()))
+        out.print(f"  the top detection at {report['top1_threshold']} or more but off the serving object "
+                  "(the robot would act on something else): " +
+                  ", ".join(f"{name} {_figure(row['wrong_at_threshold'])} %"
+                            for name, row in report["top1"].items()))
     out.print(f"figures: {json_out}" + (f", predictions: {predictions}" if predictions else ""))

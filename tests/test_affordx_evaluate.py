@@ -188,7 +188,8 @@ def test_three_candidate_protocol_is_recognised_and_scores_top1(three_dataset: P
     oracle = AnnotationOracle(eval_set.knowledge_base)
     report, _ = evaluate(eval_set, oracle)
     assert report["positives"] == "serving" and report["map50_box"] == 100.0
-    assert report["top1"]["all"] == {"images": 20, "success": 100.0, "success_at_threshold": 100.0}
+    assert report["top1"]["all"] == {"images": 20, "success": 100.0, "success_at_threshold": 100.0,
+                                     "wrong_at_threshold": 0.0}
     assert report["top1"]["unseen"]["images"] == 5
 
     class Contrary(AnnotationOracle):
@@ -207,6 +208,7 @@ def test_three_candidate_protocol_is_recognised_and_scores_top1(three_dataset: P
     report, _ = evaluate(eval_set, Contrary(eval_set.knowledge_base))
     assert report["top1"]["all"]["success"] == 50.0
     assert report["top1"]["all"]["success_at_threshold"] == 50.0  # its scores are 1.0 at the top
+    assert report["top1"]["all"]["wrong_at_threshold"] == 50.0  # the distractor, at 1.0
     assert report["map50_mask"] < 100.0
 
     class Timid(AnnotationOracle):
@@ -222,6 +224,7 @@ def test_three_candidate_protocol_is_recognised_and_scores_top1(three_dataset: P
     report, _ = evaluate(eval_set, Timid(eval_set.knowledge_base))
     assert report["top1"]["all"]["success"] == 100.0
     assert report["top1"]["all"]["success_at_threshold"] == 50.0 and report["top1_threshold"] == 0.7
+    assert report["top1"]["all"]["wrong_at_threshold"] == 0.0  # timid, never wrong
 
     class ReciprocalRank(AnnotationOracle):
         """Right every time, scoring the serving object sqrt(1 / rank): the refiner's best

@@ -13,12 +13,12 @@ import torch
 from perception.affordx import AffordX, CheckpointError
 from perception.affordx.checkpoint import load_checkpoint, save_checkpoint
 from perception.affordx.config import RefineConfig, RefinerConfig
-from perception.affordx.inference import paste_masks
+from perception.affordx.inference import paste_masks, prefer_within_frame
 from perception.affordx.refiner import (CropRefiner, crop_windows, from_window, sample_crops,
                                         to_window)
 from perception.affordx.refiner_train import (AffordanceTable, CropSet, load_crop_set, ranking_loss,
                                              refiner_losses, save_crop_set, train_refiner)
-from perception.affordance import DEFAULT_SCORE_THRESHOLD
+from perception.affordance import DEFAULT_SCORE_THRESHOLD, Detection
 from perception.knowledge import load_knowledge_base
 from perception.oracle import rank_score
 from tests.affordx_support import one_thread  # noqa: F401 (autouse fixture)
@@ -177,11 +177,71 @@ def test_cached_crops_come_back_only_under_the_same_key(tmp_path: Path) -> None:
     assert load_crop_set(tmp_path / "missing.pt", key) is None
 
 
-def _with_refiner(source: Path, folder: Path) -> Path:
+def test_the_serves_output_learns_any_serving_rank_as_one() -> None:
+    """With serves_weight, training adds the serves term; its target is 1 for a serving
+    category of any rank (a cup under a drinking task: rank 2) and 0 for the rest."""
+    kb = load_knowledge_base()
+    rng = np.random.default_rng(0)
+    table = AffordanceTable(kb, lambda texts: rng.normal(size=(len(texts), 384)).astype(np.float32))
+    categories = (["mug", "knife", None, "pen"] * 8)
+    crops = _crop_set(len(categories), SMALL, categories)
+    config = RefineConfig(crop=SMALL, batch_size=16, serves_weight=1.0)
+    trained, last = train_refiner(crops, table, config, steps=300, lr=3e-3, progress=False)
+    assert trained.config.serves_head and trained.serves_head is not None and "serves" in last
+    rows = torch.arange(len(categories))
+    _, terms = refiner_losses(trained, crops, rows, table, config, np.random.default_rng(1))
+    assert set(terms) == {"objectness", "l1", "giou", "mask", "affordance", "serves"}
+    # a task the mug serves below rank 1: the preference output learns 1 / rank, serves learns 1
+    drink = next(t for t in table.tasks if 1 < (kb.rank(t, "mug") or 0))
+    mug_rows = torch.tensor([i for i, c in enumerate(categories) if c == "mug"])
+    vectors = trained.encode({s: f[mug_rows] for s, f in crops.features.items()})["vector"]
+    text = table.embeddings[table.tasks.index(drink)][None].expand(len(mug_rows), -1)
+    with torch.no_grad():
+        preference, serves = trained.affordance_and_serves(vectors, text)
+    serves, preference = float(serves.sigmoid().mean()), float(preference.sigmoid().mean())
+    assert serves > preference + 0.25 and preference < 0.6
+    # a refiner without the output keeps its old tensors (older checkpoints still load)
+    assert not any(k.startswith("serves_head") for k in CropRefiner(SMALL).state_dict())
+
+
+def _detection(serves: float, preference: float) -> Detection:
+    return Detection((0, 0, 1, 1), np.zeros((2, 2), bool), serves, extras={"affordance": preference})
+
+
+def test_preference_decides_only_between_the_serving_objects_of_a_frame() -> None:
+    cup_alone = prefer_within_frame([_detection(0.9, 0.45), _detection(0.3, 0.02)])
+    assert cup_alone[0].score == pytest.approx(0.9)  # the best in view keeps its serves score
+    # a stranger with a high preference but a low serves score sets nothing: it is not in the pool
+    assert prefer_within_frame([_detection(0.9, 0.45), _detection(0.5, 0.95)])[0].score == pytest.approx(0.9)
+    cup, mug = prefer_within_frame([_detection(0.92, 0.45), _detection(0.88, 0.9)])[::-1]
+    assert mug.score == pytest.approx(0.88) and mug.extras["relative_preference"] == 1.0
+    assert cup.score == pytest.approx(0.92 * 0.5 ** 0.5) and cup.score < DEFAULT_SCORE_THRESHOLD
+    assert cup.extras["serves_score"] == pytest.approx(0.92)
+    nothing = [_detection(0.6, 0.3), _detection(0.4, 0.5)]
+    assert prefer_within_frame(nothing) == nothing  # nothing passes: the frame is left alone
+
+
+def test_a_checkpoint_with_a_serves_output_scores_serves_then_preference(tiny_checkpoint: Path, tmp_path: Path) -> None:  # noqa: F811
+    two = dataclasses.replace(SMALL, serves_head=True)
+    path = _with_refiner(tiny_checkpoint, tmp_path, two)
+    model = AffordX.from_checkpoint(path)
+    assert model.refiner.serves_head is not None
+    rgb = np.random.default_rng(3).integers(0, 255, (90, 200, 3), dtype=np.uint8)
+    detections = model.predict(rgb, TASK)
+    assert detections and [d.score for d in detections] == sorted((d.score for d in detections), reverse=True)
+    for d in detections:
+        serves = np.sqrt(d.extras["objectness"] * d.extras["serves"])
+        assert d.extras.get("serves_score", d.score) == pytest.approx(serves, rel=1e-5)
+    with pytest.raises(ValueError, match="refine.crop.serves_head: set refine.serves_weight > 0"):
+        from perception.affordx.config import train_config_from_dict
+        train_config_from_dict({"refine": {"crop": {"serves_head": True}}}, "c.yaml")
+
+
+def _with_refiner(source: Path, folder: Path, config: RefinerConfig = SMALL) -> Path:
     checkpoint = load_checkpoint(source)
     torch.manual_seed(0)
-    checkpoint.refiner = CropRefiner(SMALL).state_dict()
-    checkpoint.meta["refiner"] = {"config": dataclasses.asdict(SMALL), "training": {}}
+    checkpoint.refiner = CropRefiner(config).state_dict()
+    checkpoint.meta["refiner"] = {"config": dataclasses.asdict(config), "training": {}}
     path = folder / "refined.safetensors"
     save_checkpoint(path, checkpoint)
     return path

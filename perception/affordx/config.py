@@ -106,6 +106,11 @@ class RefinerConfig:
     proposals: int = 16  # dense proposals re-seen per image (by objectness, after NMS)
     hidden: int = 256
     mask_size: int = 24  # mask logits per crop side
+    # A second affordance output beside the preference one: "does this object serve the task
+    # at all" (trained to 1 for every serving category, whatever its rank). Set by the refine
+    # stage when RefineConfig.serves_weight > 0; inference then thresholds on it and lets the
+    # preference output decide only between the serving objects of one frame (inference.py).
+    serves_head: bool = False
 
 
 @dataclass
@@ -136,6 +141,10 @@ class RefineConfig:
     # best); "oracle_score" is the oracle's preference score (perception.oracle.rank_score:
     # 0.99, 0.87, 0.83, ...), so every serving object is meant to pass it, order kept.
     affordance_target: str = "reciprocal_rank"
+    # Weight of the serves output's BCE (RefinerConfig.serves_head; 0: no serves output). Its
+    # target is 1 for any category that serves the task, 0 otherwise, on the same (crop, task)
+    # pairs the preference output sees.
+    serves_weight: float = 0.0
     # Where the cached crops (features and targets) are kept between runs ("": not kept). The
     # file is reused only when it was made from the same source checkpoint, images and crop
     # settings, so refiner losses can be compared on the very same crops.
@@ -285,6 +294,11 @@ def validate_train_config(config: TrainConfig, source: str) -> TrainConfig:
     if config.refine.affordance_target not in AFFORDANCE_TARGETS:
         raise ConfigError(f"{source}: refine.affordance_target: expected one of "
                           f"{', '.join(AFFORDANCE_TARGETS)}, got {config.refine.affordance_target!r}")
+    if config.refine.serves_weight < 0:
+        raise ConfigError(f"{source}: refine.serves_weight: must be >= 0, got {config.refine.serves_weight}")
+    if config.refine.crop.serves_head and config.refine.serves_weight == 0:
+        raise ConfigError(f"{source}: refine.crop.serves_head: set refine.serves_weight > 0 instead "
+                          "(the stage adds the serves output when it trains one)")
     if config.positives not in ("rank1", "present"):
         raise ConfigError(f"{source}: positives: expected 'rank1' or 'present', got {config.positives!r}")
     if config.distill.mode not in ("cluster", "direct"):

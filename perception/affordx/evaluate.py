@@ -348,14 +348,20 @@ def _top1_table(top1: list[TopOne], kb: KnowledgeBase) -> dict:
     detection to score at least the executor's threshold (0.7, the paper's), as the robot acts
     only on such a detection. The rank rows show whether a serving object that is not the
     task's preferred category can still pass that threshold: a score trained towards
-    sqrt(1 / rank) reaches 0.71 at rank 2 and 0.58 at rank 3."""
+    sqrt(1 / rank) reaches 0.71 at rank 2 and 0.58 at rank 3; ``wrong_at_threshold`` counts
+    the images where the robot would act on something else."""
     def rate(items: list[TopOne]) -> dict:
         if not items:
-            return {"images": 0, "success": None, "success_at_threshold": None}
+            return {"images": 0, "success": None, "success_at_threshold": None,
+                    "wrong_at_threshold": None}
         return {"images": len(items),
                 "success": _round(100.0 * sum(t.hit for t in items) / len(items)),
                 "success_at_threshold": _round(100.0 * sum(t.hit and t.confident for t in items)
-                                               / len(items))}
+                                               / len(items)),
+                # the robot would act on something else: a top detection at the threshold off
+                # the serving object (a non-serving candidate, furniture, the room)
+                "wrong_at_threshold": _round(100.0 * sum(t.confident and not t.hit for t in items)
+                                             / len(items))}
 
     table = {"all": rate(top1)}
     for selector in SPLIT_SELECTORS:

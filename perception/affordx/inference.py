@@ -13,7 +13,8 @@ task that is the weighted mean of its nearest seen tasks' (``seen_neighbourhood`
 Which head the detections come from (``decode``): ``"refined"`` (the default, ``"auto"``, for a
 checkpoint with a crop refiner: ``refiner.py``) re-sees the best dense proposals by objectness
 through zoomed crops and scores them sqrt(P(object) x P(affords the task)) from the refiner's
-heads, with the refiner's boxes and masks; ``"dense"`` (the default without a refiner) reads
+heads, with the refiner's boxes and masks (with a serves output, see ``prefer_within_frame``);
+``"dense"`` (the default without a refiner) reads
 the encoder's dense proposal head, one box per image token scored sqrt(P(object) * P(affords
 the task)), kept after non-maximum suppression, with the mask of the decoder query whose box
 overlaps it best (IoU >= 0.5), else its filled box; ``"queries"`` reads the decoder's queries
@@ -27,6 +28,7 @@ tiles of it go through the model in one batch, for the small objects of a room-s
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +36,7 @@ import torch
 from PIL import Image
 from torch.nn import functional as F
 
-from perception.affordance import Detection
+from perception.affordance import DEFAULT_SCORE_THRESHOLD, Detection
 from perception.affordx.backbone import EfficientNetLite0, load_pretrained_lite0
 from perception.affordx.boxes import cxcywh_to_xyxy, nms, pairwise_iou
 from perception.affordx.checkpoint import CheckpointError, load_checkpoint, load_refiner, load_weights
@@ -55,6 +57,32 @@ DECODES = ("auto", "refined", "dense", "queries")  # auto: refined when the chec
 DENSE_NMS_IOU = 0.5
 MASK_QUERY_IOU = 0.5  # a dense detection borrows a query's mask when their boxes overlap this much
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "assets" / "affordx" / "slim.safetensors"
+
+
+def prefer_within_frame(detections: list[Detection],
+                        pool_score: float = DEFAULT_SCORE_THRESHOLD) -> list[Detection]:
+    """One frame's detections from a refiner with a serves output, re-scored by preference
+    relative to the most preferred object in view.
+
+    The serves output says whether an object serves the task at all, so a rank-2 cup alone in
+    view can pass the paper's 0.7 threshold, which the preference output (trained to 1 / rank)
+    caps at sqrt(1 x 1/2). But the paper's score means "the object to use here": its training
+    positives are the preferred objects *of each image*. So each detection's serves score is
+    multiplied by sqrt(p / p_best), where p is its preference output and p_best the highest
+    among the detections whose serves score reaches ``pool_score``: the cup keeps its score
+    alone, and falls below a mug beside it. Frames with nothing in the pool are left as they are.
+    """
+    pool = [d.extras["affordance"] for d in detections if d.score >= pool_score]
+    best = max(pool, default=0.0)
+    if best <= 0.0:
+        return detections
+    rescored = []
+    for detection in detections:
+        relative = min(1.0, detection.extras["affordance"] / best)
+        rescored.append(replace(detection, score=detection.score * relative ** 0.5,
+                                extras={**detection.extras, "serves_score": detection.score,
+                                        "relative_preference": relative}))
+    return sorted(rescored, key=lambda d: -d.score)
 
 
 def neighbourhood_mean(similarity: np.ndarray, embeddings: np.ndarray, count: int,
@@ -252,9 +280,10 @@ class AffordX:
                              + ("" if prompts is None else f" and {len(prompts)} prompts"))
         if not images:
             return []
-        if self.tiles > 1:
-            return self._tiled(images, tasks, prompts)
-        return self._untiled(images, tasks, prompts)
+        found = (self._tiled if self.tiles > 1 else self._untiled)(images, tasks, prompts)
+        if self.decode == "refined" and self.refiner.serves_head is not None:
+            found = [prefer_within_frame(detections) for detections in found]
+        return found
 
     def _untiled(self, images: list[np.ndarray], tasks: list[str],
                  prompts: list[Prompt] | None) -> list[list[Detection]]:
@@ -349,9 +378,13 @@ class AffordX:
         with torch.inference_mode():
             seen = self.refiner.encode(features)
             text = self.task_embedding(task).to(self.device)[None].expand(len(windows), -1)
-            affordance = self.refiner.affordance(seen["vector"], text).float().cpu()
+            affordance, serves = self.refiner.affordance_and_serves(seen["vector"], text)
+        affordance = affordance.float().cpu()
         objectness = seen["objectness"].float().cpu()
-        scores = (objectness.sigmoid() * affordance.sigmoid()).sqrt()
+        # with a serves output the score says "serves at all"; prefer_within_frame adds the
+        # preference between the frame's objects once the frame (and its tiles) is complete
+        serves = serves.float().cpu().sigmoid() if serves is not None else None
+        scores = (objectness.sigmoid() * (affordance.sigmoid() if serves is None else serves)).sqrt()
         height, width = size
         boxes = from_window(seen["boxes"].float().cpu(), windows)
         boxes = boxes.clamp(min=0).minimum(torch.tensor([width, height, width, height], dtype=torch.float32))
@@ -362,7 +395,8 @@ class AffordX:
         masks = paste_masks(seen["masks"][keep].cpu(), windows[keep], boxes[keep], size)
         return [Detection(tuple(boxes[j].tolist()), masks[n].numpy(), float(scores[j]),
                           extras={"token": int(tokens[j]), "objectness": float(objectness[j].sigmoid()),
-                                  "affordance": float(affordance[j].sigmoid())})
+                                  "affordance": float(affordance[j].sigmoid()),
+                                  **({} if serves is None else {"serves": float(serves[j])})})
                 for n, j in enumerate(keep.tolist())]
 
     def _detections(self, out: dict, i: int, size: tuple[int, int]) -> list[Detection]:

@@ -10,7 +10,8 @@ backbone three to four times the resolution on the object, as Fast R-CNN's secon
 with RoI features. From the crop's features the refiner predicts, in the crop's coordinates,
 the object's box and mask, whether a single object is there at all (objectness), and, from
 the task's MiniLM sentence embedding, how much that object serves the task (trained towards
-1 / rank of its category in the knowledge base, the oracle's preference score).
+1 / rank of its category in the knowledge base, the oracle's preference score), and,
+optionally, whether it serves the task at all (any rank).
 
 Everything here is the network and its geometry; training is in ``refiner_train``.
 """
@@ -92,6 +93,9 @@ class CropRefiner(nn.Module):
         self.text_gate = nn.Linear(TEXT_DIM, hidden)
         self.affordance_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, hidden // 2), nn.ReLU(),
                                              nn.Linear(hidden // 2, 1))
+        # "serves at all", on the same joint crop-task features (RefinerConfig.serves_head)
+        self.serves_head = (nn.Sequential(nn.ReLU(), nn.Linear(hidden, hidden // 2), nn.ReLU(),
+                                          nn.Linear(hidden // 2, 1)) if config.serves_head else None)
         self.mask_head = nn.Sequential(nn.Conv2d(40 + 32, 32, 3, padding=1), nn.ReLU(),
                                        nn.Conv2d(32, 1, 3, padding=1))
 
@@ -111,8 +115,15 @@ class CropRefiner(nn.Module):
 
     def affordance(self, vector: torch.Tensor, text: torch.Tensor) -> torch.Tensor:
         """[N, hidden] crop vectors x [N, 384] task embeddings -> [N] logits."""
+        return self.affordance_and_serves(vector, text)[0]
+
+    def affordance_and_serves(self, vector: torch.Tensor,
+                              text: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """[N] preference logits and [N] serves logits (None without a serves output), the
+        gates computed once for both."""
         joint = self.image_gate(vector) * self.text_gate(text)
-        return self.affordance_head(joint)[:, 0]
+        serves = self.serves_head(joint)[:, 0] if self.serves_head is not None else None
+        return self.affordance_head(joint)[:, 0], serves
 
     def affordance_grid(self, vector: torch.Tensor, text: torch.Tensor) -> torch.Tensor:
         """[N, hidden] crop vectors x [T, 384] task embeddings -> [T, N] logits: every task

@@ -9,11 +9,13 @@ costs only the small heads. A crop is *on* the annotated object it overlaps most
 IoU is at least ``on_object_iou``: then it is an objectness positive, regresses that object's
 box and mask, and is asked about tasks: half the time a task the object's category serves
 (target 1 / rank in the knowledge base), else any seen task (target 0 unless it serves). Crops
-on nothing have objectness 0 and affordance 0 for every task.
+on nothing have objectness 0 and affordance 0 for every task. A refiner with a serves output
+(``serves_weight`` > 0) learns on the same pairs whether the category serves at all (1 / 0).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -206,8 +208,11 @@ def refiner_losses(refiner: CropRefiner, crops: CropSet, rows: torch.Tensor, tab
                           table.table[category_ids.clamp(min=0)[:, None], task_ids],
                           torch.zeros_like(task_ids, dtype=torch.float32))
     vectors = out["vector"][:, None].expand(-1, k, -1).reshape(len(rows) * k, -1)
-    logits = refiner.affordance(vectors, table.embeddings[task_ids.flatten()])
+    logits, serves = refiner.affordance_and_serves(vectors, table.embeddings[task_ids.flatten()])
     terms["affordance"] = F.binary_cross_entropy_with_logits(logits, targets.flatten())
+    if serves is not None:
+        terms["serves"] = config.serves_weight * F.binary_cross_entropy_with_logits(
+            serves, (targets.flatten() > 0).float())
     if config.ranking_weight > 0:
         ranking = ranking_loss(refiner, out["vector"], category_ids, table, config.ranking_anchors, rng)
         terms["ranking"] = config.ranking_weight * ranking if ranking is not None else zero
@@ -243,7 +248,7 @@ def train_refiner(crops: CropSet, table: AffordanceTable, config: RefineConfig, 
     """Fit a fresh refiner on cached crops (one-cycle learning rate peaking at ``lr``); returns
     it and the mean losses of the last 100 steps."""
     torch.manual_seed(seed)
-    refiner = CropRefiner(config.crop)
+    refiner = CropRefiner(dataclasses.replace(config.crop, serves_head=config.serves_weight > 0))
     optimiser = torch.optim.AdamW(refiner.parameters(), lr=lr, weight_decay=weight_decay)
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, lr, total_steps=steps, pct_start=0.05)
     rng = np.random.default_rng(seed)

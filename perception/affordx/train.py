@@ -230,7 +230,9 @@ class Trainer:
         # what the crops depend on: the source's weights, the images, the crop settings, the seed
         cache_key = {"source_sha256": _sha256(source), "seed": self.config.seed,
                      "images": [[str(root), [r.file_name for r in chosen]] for root, chosen in sources],
-                     "crop": dataclasses.asdict(refine.crop), "on_object_iou": refine.on_object_iou,
+                     # (the serves output is a head, not a crop setting: caches made before it stay good)
+                     "crop": {k: v for k, v in dataclasses.asdict(refine.crop).items() if k != "serves_head"},
+                     "on_object_iou": refine.on_object_iou,
                      "jitter": refine.jitter}
         crops = load_crop_set(cache, cache_key) if cache is not None else None
         if crops is not None:
@@ -253,7 +255,7 @@ class Trainer:
         checkpoint = load_checkpoint(source)
         checkpoint.refiner = refiner.state_dict()
         checkpoint.meta["refiner"] = {
-            "config": dataclasses.asdict(refine.crop),
+            "config": dataclasses.asdict(refiner.config),
             # the tasks its affordance head learnt (an unseen task's text input is built from
             # them at inference: AffordX.seen_neighbourhood)
             "tasks": list(table.tasks),
