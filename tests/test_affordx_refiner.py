@@ -12,7 +12,7 @@ import torch
 
 from perception.affordx import AffordX, CheckpointError
 from perception.affordx.checkpoint import load_checkpoint, save_checkpoint
-from perception.affordx.config import RefineConfig, RefinerConfig
+from perception.affordx.config import RefineConfig, RefinerConfig, train_config_from_dict
 from perception.affordx.inference import paste_masks, prefer_within_frame
 from perception.affordx.refiner import (CropRefiner, crop_windows, from_window, sample_crops,
                                         to_window)
@@ -233,7 +233,6 @@ def test_a_checkpoint_with_a_serves_output_scores_serves_then_preference(tiny_ch
         serves = np.sqrt(d.extras["objectness"] * d.extras["serves"])
         assert d.extras.get("serves_score", d.score) == pytest.approx(serves, rel=1e-5)
     with pytest.raises(ValueError, match="refine.crop.serves_head: set refine.serves_weight > 0"):
-        from perception.affordx.config import train_config_from_dict
         train_config_from_dict({"refine": {"crop": {"serves_head": True}}}, "c.yaml")
 
 

@@ -379,12 +379,12 @@ class AffordX:
             seen = self.refiner.encode(features)
             text = self.task_embedding(task).to(self.device)[None].expand(len(windows), -1)
             affordance, serves = self.refiner.affordance_and_serves(seen["vector"], text)
-        affordance = affordance.float().cpu()
-        objectness = seen["objectness"].float().cpu()
+        affordance = affordance.float().cpu().sigmoid()
+        objectness = seen["objectness"].float().cpu().sigmoid()
         # with a serves output the score says "serves at all"; prefer_within_frame adds the
         # preference between the frame's objects once the frame (and its tiles) is complete
         serves = serves.float().cpu().sigmoid() if serves is not None else None
-        scores = (objectness.sigmoid() * (affordance.sigmoid() if serves is None else serves)).sqrt()
+        scores = (objectness * (affordance if serves is None else serves)).sqrt()
         height, width = size
         boxes = from_window(seen["boxes"].float().cpu(), windows)
         boxes = boxes.clamp(min=0).minimum(torch.tensor([width, height, width, height], dtype=torch.float32))
@@ -394,8 +394,8 @@ class AffordX:
             return []
         masks = paste_masks(seen["masks"][keep].cpu(), windows[keep], boxes[keep], size)
         return [Detection(tuple(boxes[j].tolist()), masks[n].numpy(), float(scores[j]),
-                          extras={"token": int(tokens[j]), "objectness": float(objectness[j].sigmoid()),
-                                  "affordance": float(affordance[j].sigmoid()),
+                          extras={"token": int(tokens[j]), "objectness": float(objectness[j]),
+                                  "affordance": float(affordance[j]),
                                   **({} if serves is None else {"serves": float(serves[j])})})
                 for n, j in enumerate(keep.tolist())]
 

@@ -113,14 +113,10 @@ class CropRefiner(nn.Module):
         return {"vector": vector, "boxes": box, "objectness": self.objectness_head(vector)[:, 0],
                 "masks": masks}
 
-    def affordance(self, vector: torch.Tensor, text: torch.Tensor) -> torch.Tensor:
-        """[N, hidden] crop vectors x [N, 384] task embeddings -> [N] logits."""
-        return self.affordance_and_serves(vector, text)[0]
-
     def affordance_and_serves(self, vector: torch.Tensor,
                               text: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """[N] preference logits and [N] serves logits (None without a serves output), the
-        gates computed once for both."""
+        """[N, hidden] crop vectors x [N, 384] task embeddings -> [N] preference logits and [N]
+        serves logits (None without a serves output), the gates computed once for both."""
         joint = self.image_gate(vector) * self.text_gate(text)
         serves = self.serves_head(joint)[:, 0] if self.serves_head is not None else None
         return self.affordance_head(joint)[:, 0], serves
