@@ -32,7 +32,7 @@ import math
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -145,6 +145,7 @@ THIN_SQUEEZE = 0.003
 ATTACH_DISTANCE = 0.15  # m, object origin (bottom centre) to tool frame, attach mode
 VIEWPOINT_EXTRA = (0.0, 0.05, 0.1, 0.15, 0.25, 0.35)  # m beyond standoff_distance, where blocked
 VIEWPOINT_ALTERNATIVES = 3  # other viewpoints tried when no base path reaches the first
+BEST_SEEN_CHECKED = 3  # below-threshold places asked about for the later sub-tasks, at most
 SEARCH_VIEW_WIDTH = 1.0  # m of a surface the head camera takes in from the viewing distance
 TRIED_GRASP_DISTANCE = 0.02  # m: a grasp this near one that slipped counts as the same
 # m: fingers this near their closed command hold nothing; at most half the squeeze: a 10 mm
@@ -170,6 +171,8 @@ class Candidate:
     X_WC: np.ndarray | None = None
     # below the threshold, kept because a farther view found it above (a hint)
     confirms_hint: bool = False
+    # below the threshold, taken because the whole search found nothing above it
+    best_seen: bool = False
 
 
 class SubTaskFailure(Exception):
@@ -201,6 +204,11 @@ class Executor:
                                        getattr(scenario.perception, "score_threshold", 0.7)))
         self.decision_range = float(getattr(backend, "decision_range", 0.0) or 0.0)
         self._hints: list[np.ndarray] = []  # beyond the decision range since the last choice
+        # ``fallback_threshold`` <= score < the threshold, on objects within the decision
+        # range, since the last choice: what the robot takes when the search finds nothing
+        self.fallback_threshold = min(self.threshold, self.config.fallback_threshold)
+        self._below: list[Candidate] = []
+        self._tracking_floor = self.config.refind_threshold  # the chosen one's, re-perceived
         self.kb = load_knowledge_base()
         self.known = furniture_boxes(station.layout) + room_boxes(scenario.room)
         self.grid = occupancy_from_geometry(self.known, scenario.room)
@@ -458,12 +466,17 @@ class Executor:
         # near needs only the re-find score: seed 0's pencil cup scored 0.75 for "hold pens"
         # from 2.4 m and 0.65-0.67 from the table, and the sub-task found nothing.
         hints = list(self._hints) if choosing else []
-        floor = min(self.threshold, self.config.refind_threshold)
-        kept = above_threshold(detections, floor if hints or not choosing else self.threshold)
+        if choosing:
+            floor = min(self.threshold, self.config.refind_threshold) if hints else self.threshold
+        else:
+            floor = min(self.threshold, self.config.refind_threshold, self._tracking_floor)
+        # when choosing, the detections under the floor down to the fallback's are kept aside
+        low = min(floor, self.fallback_threshold) if choosing and self.fallback_threshold > 0 \
+            else floor
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
-        candidates = []
+        candidates, below = [], []
         learned_masks = not reads_labels(self.backend)  # the renderer's stop at the object
-        for detection in kept:
+        for detection in above_threshold(detections, low):
             points = self._world_points(frame, detection, X_WC, learned_masks)
             if len(points) < MIN_OBJECT_POINTS:
                 continue
@@ -472,23 +485,25 @@ class Executor:
             if name in exclude or self._already_placed(centroid):
                 continue
             confirms = choosing and detection.score < self.threshold
-            if confirms and not any(np.linalg.norm(centroid - h) < MATCH_RADIUS for h in hints):
+            candidate = Candidate(detection, centroid, points, name, category,
+                                  frame=frame, X_WC=X_WC, confirms_hint=confirms)
+            if detection.score < floor or (confirms and not any(
+                    np.linalg.norm(centroid - h) < MATCH_RADIUS for h in hints)):
+                if detection.score >= self.fallback_threshold:
+                    below.append(replace(candidate, confirms_hint=False))
                 continue
-            candidates.append(Candidate(detection, centroid, points, name, category,
-                                        frame=frame, X_WC=X_WC, confirms_hint=confirms))
+            candidates.append(candidate)
         beyond = []
         if choosing and self.decision_range > 0:
             distance = [float(np.linalg.norm(c.centroid - X_WC[:3, 3])) for c in candidates]
             beyond = [c for c, d in zip(candidates, distance) if d > self.decision_range]
             candidates = [c for c, d in zip(candidates, distance) if d <= self.decision_range]
             self._hints += [c.centroid for c in beyond]
-        for later in self._later if candidates and choosing else ():
-            for found in above_threshold(off_the_robot(self.backend.predict(rgb, later), robot),
-                                         self.threshold):
-                name, _ = self._identify(frame.label, found.mask)
-                for candidate in candidates:
-                    if name and candidate.name == name:
-                        candidate.needed_later += (later,)
+            below = [c for c in below
+                     if float(np.linalg.norm(c.centroid - X_WC[:3, 3])) <= self.decision_range]
+        if choosing:
+            self._below += below
+            self._mark_needed_later(frame, candidates)
         overlay = self._save_overlay(frame, task, detections)
         self._event("perception", task=task, frame=frame.index,
                     detections=[{"score": round(d.score, 3), "category": d.category,
@@ -504,8 +519,26 @@ class Executor:
                        if len(seen) > len(detections) else {}),
                     **({"beyond_range": [[round(float(v), 3) for v in c.centroid] for c in beyond]}
                        if beyond else {}),
+                    **({"below_threshold": [{"object": c.name, "category": c.category,
+                                             "score": round(c.detection.score, 3)}
+                                            for c in below]} if below else {}),
                     **({"overlay": overlay} if overlay else {}))
         return frame, candidates
+
+    def _mark_needed_later(self, frame: CameraFrame, candidates: list[Candidate]) -> None:
+        """Mark each candidate with the later sub-tasks the backend finds it for (above the
+        threshold) on the same frame."""
+        if not candidates or not self._later:
+            return
+        robot = self._robot_mask(frame)
+        rgb = frame.color[..., :3]
+        for later in self._later:
+            for found in above_threshold(off_the_robot(self.backend.predict(rgb, later), robot),
+                                         self.threshold):
+                name, _ = self._identify(frame.label, found.mask)
+                for candidate in candidates:
+                    if name and candidate.name == name and later not in candidate.needed_later:
+                        candidate.needed_later += (later,)
 
     def _world_points(self, frame: CameraFrame, detection: Detection, X_WC: np.ndarray,
                       learned_mask: bool) -> np.ndarray:
@@ -580,7 +613,36 @@ class Executor:
         if fallback:
             self._event("needed_later_taken", task=task, object=fallback[0].name,
                         needed_by=list(fallback[0].needed_later))
-        return fallback
+            return fallback
+        return self._best_seen(task)
+
+    def _best_seen(self, task: str) -> list[Candidate]:
+        """After a search that found nothing at the threshold: the places seen on the way
+        with a detection at ``fallback_threshold`` or more, each once at its best score, best
+        first, the first of them no later sub-task needs ahead (of the best few). A learned
+        model ranks a cup under a mug for "drink coffee" (the knowledge base's rank 2): where
+        no mug stood, the cup's best score over the whole search was 0.47-0.66 in five
+        build_workspace seeds, and each of those sub-tasks ended with nothing."""
+        found: list[Candidate] = []  # one per place, at its best score
+        for c in sorted(self._below, key=lambda c: -c.detection.score):
+            if all(np.linalg.norm(c.centroid - k.centroid) >= MATCH_RADIUS for k in found):
+                found.append(c)
+        for c in found:
+            c.best_seen = True
+        for k, c in enumerate(found[:BEST_SEEN_CHECKED]):
+            if c.frame is not None:
+                self._mark_needed_later(c.frame, [c])
+            if not c.needed_later:
+                found.insert(0, found.pop(k))
+                break
+        if not found:
+            return []
+        self._event("best_seen", task=task, object=found[0].name, category=found[0].category,
+                    score=round(found[0].detection.score, 3),
+                    threshold=round(self.fallback_threshold, 3), objects=len(found),
+                    **({"needed_later": list(found[0].needed_later)}
+                       if found[0].needed_later else {}))
+        return found
 
     def _look_around(self, task: str, exclude: set[str]
                      ) -> tuple[list[Candidate], list[Candidate]]:
@@ -752,7 +814,8 @@ class Executor:
             if self.now - started > self.config.max_subtask_sim_s:
                 item.failure = item.failure or "time: the sub-task's time budget ran out"
                 break
-            self._hints = []
+            self._hints, self._below = [], []
+            self._tracking_floor = self.config.refind_threshold
             with self._phase("perceive"):
                 candidates = self._find(task, taken)
             if not candidates:
@@ -761,6 +824,8 @@ class Executor:
                     f"{self.threshold:.2f} after looking around")
                 break
             choice = candidates[0]
+            if choice.best_seen:  # tracked at its own score, not at the re-find one
+                self._tracking_floor = min(self.config.refind_threshold, self.fallback_threshold)
             taken.add(choice.name)
             item.attempts += 1
             item.chosen_object, item.chosen_category = choice.name, choice.category
@@ -769,7 +834,8 @@ class Executor:
             item.grasp = item.place = False
             self._event("choice", task=task, attempt=item.attempts, item=item_index,
                         count=count, object=choice.name, category=choice.category,
-                        score=round(choice.detection.score, 3), serves=item.reasoning)
+                        score=round(choice.detection.score, 3), serves=item.reasoning,
+                        **({"best_seen": True} if choice.best_seen else {}))
             try:
                 self._fetch(task, choice, item)
                 item.failure = ""

@@ -359,6 +359,13 @@ class ExecutorConfig:
     # Also what a hint (above the threshold beyond the decision range) needs when seen again
     # from near (docs/executor.md).
     refind_threshold: float = 0.5
+    # When the whole search (turns, the start, the surfaces) finds nothing at the threshold,
+    # the robot takes the best detection it saw on the way that scores at least this (within
+    # the decision range, not yet taken; ``best_seen`` event): a learned model's rank-2
+    # object (a cup for "drink coffee" where no mug stands) scores 0.45-0.7. Tracked from
+    # then on at this score. 0 turns it off (the paper's rule: nothing under 0.7); at most
+    # the threshold.
+    fallback_threshold: float = 0.45
     # Grasp success: the object lifted at least this much above where it stood, held so long.
     lift_check: float = 0.10
     hold_seconds: float = 2.0
@@ -644,6 +651,8 @@ def _validate_executor(scenario: Scenario, source: str) -> None:
                  "must be a positive number")
     _require(0.0 < ex.refind_threshold <= 1.0, source, "executor.refind_threshold",
              "must be within 0 .. 1")
+    _require(0.0 <= ex.fallback_threshold <= 1.0, source, "executor.fallback_threshold",
+             "must be within 0 .. 1 (0: off)")
     planning = scenario.planning
     _require(0.3 <= planning.standoff_distance <= 3.0, source, "planning.standoff_distance",
              "must be 0.3 to 3 m")

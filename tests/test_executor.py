@@ -320,11 +320,12 @@ def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
     def detection(score: float) -> Detection:
         return Detection((0, 0, 2, 2), np.ones(shape, bool), score)
 
-    def perceive(hints: list, scores: list[float]) -> list:
+    def perceive(hints: list, scores: list[float], fallback: float = 0.0) -> list:
         events = []
         robot = SimpleNamespace(
             _hints=hints, threshold=0.7, decision_range=1.5, _later=[],
-            config=SimpleNamespace(refind_threshold=0.5),
+            config=SimpleNamespace(refind_threshold=0.5), fallback_threshold=fallback,
+            _below=[], _tracking_floor=0.5, _mark_needed_later=lambda frame, candidates: None,
             backend=SimpleNamespace(predict=lambda rgb, task: [detection(s) for s in scores]),
             station=SimpleNamespace(camera_pose=lambda name, context: SimpleNamespace(
                 GetAsMatrix4=lambda: np.block([[np.eye(3), np.array([[1.2], [-1.4], [1.1]])],
@@ -339,7 +340,7 @@ def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
             _save_overlay=lambda frame, task, detections: "",
             _event=lambda kind, **fields: events.append(fields))
         _, candidates = Executor._perceive(robot, "hold pens with something", set())
-        return candidates, events
+        return (candidates, events, robot) if fallback else (candidates, events)
 
     hint = [where[0.65] + np.array([0.03, 0.02, 0.0])]
     found, events = perceive(hint, [0.65, 0.6])
@@ -348,6 +349,48 @@ def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
     assert perceive([], [0.65, 0.6])[0] == []
     found, _ = perceive(hint, [0.8, 0.65])
     assert [(c.detection.score, c.confirms_hint) for c in found] == [(0.8, False), (0.65, True)]
+    # With a fallback, what fell under the threshold is kept aside (not a candidate), from
+    # the fallback's score up, a hint-less 0.65 included, and named in the event.
+    found, events, robot = perceive([], [0.65, 0.6, 0.3], fallback=0.45)
+    assert found == [] and [c.detection.score for c in robot._below] == [0.65, 0.6]
+    assert [d["score"] for d in events[0]["below_threshold"]] == [0.65, 0.6]
+
+
+def test_after_a_fruitless_search_the_best_place_seen_is_taken():
+    """Nothing reached the threshold: the best detection seen on the way (one per place, at
+    its best score) is chosen, one a later sub-task needs only after a spare one; none seen
+    at the fallback's score: nothing."""
+    from types import SimpleNamespace
+
+    from perception.affordance import Detection
+    from systems.executor import Executor
+
+    def seen(score: float, x: float, name: str) -> Candidate:
+        return Candidate(Detection((0, 0, 1, 1), np.zeros((4, 4), bool), score),
+                         np.array([x, 0.0, 0.8]), np.zeros((0, 3)), name, name, frame=name)
+
+    def best(below: list[Candidate], needed: set[str] = frozenset()) -> tuple[list, list]:
+        events = []
+
+        def mark(frame, candidates):
+            for c in candidates:
+                c.needed_later = ("drink coffee with something",) if c.name in needed else ()
+        robot = SimpleNamespace(_below=below, fallback_threshold=0.45, _mark_needed_later=mark,
+                                _event=lambda kind, **fields: events.append((kind, fields)))
+        return Executor._best_seen(robot, "hold pens with something"), events
+
+    cup, cup_again, bowl = seen(0.62, 1.0, "cup"), seen(0.55, 1.05, "cup"), seen(0.5, 2.0, "bowl")
+    found, events = best([bowl, cup_again, cup])
+    assert [(c.name, c.detection.score) for c in found] == [("cup", 0.62), ("bowl", 0.5)]
+    assert all(c.best_seen for c in found)
+    assert events == [("best_seen", {"task": "hold pens with something", "object": "cup",
+                                     "category": "cup", "score": 0.62, "threshold": 0.45,
+                                     "objects": 2})]
+    found, events = best([seen(0.62, 1.0, "cup"), seen(0.5, 2.0, "bowl")], needed={"cup"})
+    assert [c.name for c in found] == ["bowl", "cup"]
+    found, events = best([seen(0.62, 1.0, "cup")], needed={"cup"})
+    assert [c.name for c in found] == ["cup"] and events[0][1]["needed_later"]
+    assert best([]) == ([], [])
 
 
 def test_a_far_detection_marks_the_surface_it_stands_on() -> None:
@@ -367,6 +410,7 @@ def test_a_far_detection_marks_the_surface_it_stands_on() -> None:
     ("{executor: {max_standoffs: -1}}", "executor.max_standoffs"),
     ("{executor: {place_retries: 5}}", "executor.place_retries"),
     ("{executor: {refind_threshold: 0}}", "executor.refind_threshold"),
+    ("{executor: {fallback_threshold: -0.1}}", "executor.fallback_threshold"),
     ("{perception: !AffordXPerception {decision_range: -1}}", "perception.decision_range"),
     ("{perception: !AffordXPerception {tiles: 0}}", "perception.tiles"),
     ("{perception: !AffordXPerception {tiles: 9}}", "perception.tiles"),
