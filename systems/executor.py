@@ -530,6 +530,8 @@ class Executor:
         threshold) on the same frame."""
         if not candidates or not self._later:
             return
+        if reads_labels(self.backend):  # an earlier frame's (_best_seen): its own labels
+            self.backend.set_labels(frame.label)
         robot = self._robot_mask(frame)
         rgb = frame.color[..., :3]
         for later in self._later:
