@@ -454,7 +454,9 @@ class Executor:
                   ) -> tuple[CameraFrame, list[Candidate]]:
         """The head frame's candidates for ``task``, off the robot's own body; when
         ``choosing`` an object, above the threshold and each marked with the later sub-tasks
-        it serves too; when re-perceiving a chosen one, above ``refind_threshold``."""
+        it serves too, and those under it down to ``fallback_threshold`` kept aside for
+        ``_best_seen``; when re-perceiving a chosen one, above ``refind_threshold`` (or the
+        fallback's score, for an object chosen so)."""
         frame = self._render("head")
         rgb = frame.color[..., :3]
         if reads_labels(self.backend):
