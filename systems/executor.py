@@ -473,8 +473,8 @@ class Executor:
         else:
             floor = min(self.threshold, self.config.refind_threshold, self._tracking_floor)
         # when choosing, the detections under the floor down to the fallback's are kept aside
-        low = min(floor, self.fallback_threshold) if choosing and self.fallback_threshold > 0 \
-            else floor
+        keep_aside = choosing and self.fallback_threshold > 0
+        low = min(floor, self.fallback_threshold) if keep_aside else floor
         X_WC = self.station.camera_pose("head", self._plant_context()).GetAsMatrix4()
         candidates, below = [], []
         learned_masks = not reads_labels(self.backend)  # the renderer's stop at the object
@@ -491,7 +491,7 @@ class Executor:
                                   frame=frame, X_WC=X_WC, confirms_hint=confirms)
             if detection.score < floor or (confirms and not any(
                     np.linalg.norm(centroid - h) < MATCH_RADIUS for h in hints)):
-                if detection.score >= self.fallback_threshold:
+                if keep_aside and detection.score >= self.fallback_threshold:
                     below.append(replace(candidate, confirms_hint=False))
                 continue
             candidates.append(candidate)

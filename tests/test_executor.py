@@ -320,11 +320,11 @@ def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
     def detection(score: float) -> Detection:
         return Detection((0, 0, 2, 2), np.ones(shape, bool), score)
 
-    def perceive(hints: list, scores: list[float], fallback: float = 0.0) -> list:
+    def perceive(hints: list, scores: list[float], fallback: float | None = None) -> list:
         events = []
         robot = SimpleNamespace(
             _hints=hints, threshold=0.7, decision_range=1.5, _later=[],
-            config=SimpleNamespace(refind_threshold=0.5), fallback_threshold=fallback,
+            config=SimpleNamespace(refind_threshold=0.5), fallback_threshold=fallback or 0.0,
             _below=[], _tracking_floor=0.5, _mark_needed_later=lambda frame, candidates: None,
             backend=SimpleNamespace(predict=lambda rgb, task: [detection(s) for s in scores]),
             station=SimpleNamespace(camera_pose=lambda name, context: SimpleNamespace(
@@ -340,7 +340,7 @@ def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
             _save_overlay=lambda frame, task, detections: "",
             _event=lambda kind, **fields: events.append(fields))
         _, candidates = Executor._perceive(robot, "hold pens with something", set())
-        return (candidates, events, robot) if fallback else (candidates, events)
+        return (candidates, events, robot) if fallback is not None else (candidates, events)
 
     hint = [where[0.65] + np.array([0.03, 0.02, 0.0])]
     found, events = perceive(hint, [0.65, 0.6])
@@ -354,6 +354,10 @@ def test_a_hint_seen_again_from_near_needs_only_the_refind_score():
     found, events, robot = perceive([], [0.65, 0.6, 0.3], fallback=0.45)
     assert found == [] and [c.detection.score for c in robot._below] == [0.65, 0.6]
     assert [d["score"] for d in events[0]["below_threshold"]] == [0.65, 0.6]
+    # Off (0), nothing is kept aside, not even a hint-less detection above the re-find score.
+    found, events, robot = perceive(hint, [0.8, 0.6], fallback=0.0)
+    assert [c.detection.score for c in found] == [0.8] and robot._below == []
+    assert "below_threshold" not in events[0]
 
 
 def test_after_a_fruitless_search_the_best_place_seen_is_taken():
