@@ -631,6 +631,8 @@ class Executor:
         for c in sorted(self._below, key=lambda c: -c.detection.score):
             if all(np.linalg.norm(c.centroid - k.centroid) >= MATCH_RADIUS for k in found):
                 found.append(c)
+        if not found:
+            return []
         for c in found:
             c.best_seen = True
         for k, c in enumerate(found[:BEST_SEEN_CHECKED]):
@@ -639,8 +641,6 @@ class Executor:
             if not c.needed_later:
                 found.insert(0, found.pop(k))
                 break
-        if not found:
-            return []
         self._event("best_seen", task=task, object=found[0].name, category=found[0].category,
                     score=round(found[0].detection.score, 3),
                     threshold=round(self.fallback_threshold, 3), objects=len(found),
@@ -819,7 +819,6 @@ class Executor:
                 item.failure = item.failure or "time: the sub-task's time budget ran out"
                 break
             self._hints, self._below = [], []
-            self._tracking_floor = self.config.refind_threshold
             with self._phase("perceive"):
                 candidates = self._find(task, taken)
             if not candidates:
@@ -828,8 +827,9 @@ class Executor:
                     f"{self.threshold:.2f} after looking around")
                 break
             choice = candidates[0]
-            if choice.best_seen:  # tracked at its own score, not at the re-find one
-                self._tracking_floor = min(self.config.refind_threshold, self.fallback_threshold)
+            # a fallback choice is tracked at its own score, not at the re-find one
+            self._tracking_floor = (min(self.config.refind_threshold, self.fallback_threshold)
+                                    if choice.best_seen else self.config.refind_threshold)
             taken.add(choice.name)
             item.attempts += 1
             item.chosen_object, item.chosen_category = choice.name, choice.category
